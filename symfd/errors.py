@@ -1,0 +1,41 @@
+"""Exception types of symfd.
+
+Every error raised on bad input is a :class:`SymfdError` and also a
+``ValueError`` (bad values, names or files) or a ``RuntimeError`` (a solver
+or build that failed), so that callers can catch either the symfd type or the
+builtin one. Messages name the bad value and say what was expected.
+"""
+
+from __future__ import annotations
+
+
+class SymfdError(Exception):
+    """Base class of every exception symfd raises on purpose."""
+
+
+class FrameError(SymfdError, ValueError):
+    """Unknown frame, disconnected frames, or an ill-defined frame definition."""
+
+
+class AttitudeError(SymfdError, ValueError):
+    """An attitude parameterisation that is not valid (non-orthonormal DCM, zero quaternion)."""
+
+
+class SingularityError(SymfdError, ValueError):
+    """A kinematic map evaluated at its singularity (e.g. Euler rates at theta = +/-90 deg)."""
+
+
+class AirDataError(SymfdError, ValueError):
+    """Air-path angles requested where they are undefined (zero airspeed)."""
+
+
+class AtmosphereError(SymfdError, ValueError):
+    """Altitude outside the atmosphere model's range, or an invalid atmosphere definition."""
+
+
+class AircraftError(SymfdError, ValueError):
+    """Invalid aircraft definition: missing field, bad unit, non-physical mass properties."""
+
+
+class ModelError(SymfdError, ValueError):
+    """Unknown state, input, output or parameter name, or a vector of the wrong size."""
