@@ -437,6 +437,17 @@ def point_velocity(r: Any, r_dot: Any, origin_velocity: Any, omega: Any) -> Velo
     return VelocityTerms(origin=origin_velocity, relative=r_dot, rotation=bk.cross(omega, r))
 
 
+def vector_derivative(components: Any, components_rate: Any, omega: Any) -> Any:
+    """Time derivative of a vector as seen in a reference frame A (eq. 3.23 for vectors).
+
+    ``components`` are the vector's components in a frame B, ``components_rate``
+    their time derivatives (the derivative as seen in B) and ``omega`` is
+    ``Omega_BA`` in B components. Returns ``dX/dt|_A`` in B components:
+    ``dX/dt|_B + Omega_BA x X``.
+    """
+    return point_velocity(components, components_rate, 0.0, omega).total
+
+
 def point_acceleration(r: Any, r_dot: Any, r_ddot: Any, origin_acceleration: Any,
                        omega: Any, omega_dot: Any) -> AccelerationTerms:
     """Absolute acceleration of a point (eq. 4.1), all vectors in one frame's components.

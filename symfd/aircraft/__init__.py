@@ -1,0 +1,443 @@
+"""Aircraft definitions: mass properties, geometry, controls, aerodynamics, propulsion.
+
+An :class:`Aircraft` bundles everything the equations of motion need about one
+airframe. Aircraft are read from TOML files (:func:`load_aircraft`, format in
+:mod:`symfd.aircraft.fileformat`); the built-in ones are listed by
+:func:`builtin_aircraft`.
+
+All quantities are SI and radians; body axes x forward, y right, z down.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import Any, Protocol
+
+import casadi as ca
+import numpy as np
+
+from symfd import backend as bk
+from symfd.aircraft.aero import AeroInput, AeroModel, AeroOutput
+from symfd.errors import AircraftError, ModelError
+
+__all__ = [
+    "Aircraft",
+    "Control",
+    "Geometry",
+    "PropulsionModel",
+    "Setting",
+    "builtin_aircraft",
+    "inertia_problem",
+    "inertia_tensor",
+    "load_aircraft",
+]
+
+CONTROL_UNITS = ("rad", "-")
+"""Units a control may have: an angle [rad] or a fraction/setting [-]."""
+
+_INERTIA_RTOL = 1e-9
+
+
+class PropulsionModel(Protocol):
+    """Anything that maps an :class:`AeroInput` to a body-axis thrust force and moment."""
+
+    def thrust(self, inp: AeroInput) -> tuple[Any, Any]:  # pragma: no cover - protocol
+        """Return ``(force [N], moment about the c.m. [N m])``, body axes."""
+        ...
+
+
+@dataclass(frozen=True)
+class Control:
+    """One control input.
+
+    Attributes
+    ----------
+    name : identifier used in input vectors and model code
+    unit : ``"rad"`` for a deflection, ``"-"`` for a fraction (e.g. throttle 0..1)
+    min, max : position limits in ``unit`` [rad or -], ``min < max``
+    description : free text
+    """
+
+    name: str
+    unit: str
+    min: float
+    max: float
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name.isidentifier()):
+            raise AircraftError(
+                f"name: expected an identifier (letters, digits, _), got {self.name!r}"
+            )
+        if self.unit not in CONTROL_UNITS:
+            raise AircraftError(
+                f"unit of control {self.name!r}: expected one of {CONTROL_UNITS}, "
+                f"got {self.unit!r}"
+            )
+        if not (math.isfinite(self.min) and math.isfinite(self.max)):
+            raise AircraftError(
+                f"limits of control {self.name!r}: expected finite numbers, "
+                f"got [{self.min!r}, {self.max!r}] {self.unit}"
+            )
+        if not self.min < self.max:
+            raise AircraftError(
+                f"limits of control {self.name!r}: expected min < max, "
+                f"got min = {self.min!r} {self.unit} and max = {self.max!r} {self.unit}"
+            )
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A configuration setting, constant during a simulation (e.g. gear up/down).
+
+    Attributes
+    ----------
+    name : identifier, key of :attr:`AeroInput.settings`
+    default : value used when the caller gives none (e.g. 0 = gear up) [-]
+    description : free text, should say what the values mean
+    """
+
+    name: str
+    default: float
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.name, str) and self.name.isidentifier()):
+            raise AircraftError(
+                f"name: expected an identifier (letters, digits, _), got {self.name!r}"
+            )
+        if isinstance(self.default, bool) or not isinstance(self.default, (int, float)):
+            raise AircraftError(
+                f"default of setting {self.name!r}: expected a number, got {self.default!r}"
+            )
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Reference geometry.
+
+    Attributes
+    ----------
+    S : wing reference area [m^2]
+    b : wing span [m]
+    cbar : mean aerodynamic chord [m]
+    extras : further named quantities in SI units (aspect ratios [-], taper
+        ratios [-], sweep angles [rad], tail lengths [m], ...) read by the
+        aerodynamic model
+    """
+
+    S: float
+    b: float
+    cbar: float
+    extras: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("S", "b", "cbar"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                unit = "m^2" if name == "S" else "m"
+                raise AircraftError(f"{name}: expected a positive value [{unit}], got {value!r}")
+        object.__setattr__(self, "extras", MappingProxyType(dict(self.extras)))
+
+    def extra(self, name: str) -> float:
+        """The extra quantity ``name`` (SI).
+
+        Raises
+        ------
+        AircraftError
+            ``name`` is not among the extras.
+        """
+        try:
+            return self.extras[name]
+        except KeyError:
+            raise AircraftError(
+                f"geometry.extras: missing {name!r}; got {sorted(self.extras)}"
+            ) from None
+
+
+def inertia_tensor(
+    Ixx: float, Iyy: float, Izz: float, Ixz: float = 0.0, Ixy: float = 0.0, Iyz: float = 0.0
+) -> np.ndarray:
+    """The inertia tensor from moments and products of inertia [kg m^2].
+
+    ``I = [[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]]`` (Stengel,
+    *Aircraft Equations of Motion - 2*, "Inertia matrix"), with the products
+    defined as ``Ixz = integral of x z dm`` etc.
+    """
+    tensor = np.array([[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]], dtype=float)
+    return tensor + 0.0  # turns -0.0 entries into 0.0
+
+
+def inertia_problem(tensor: Any) -> str | None:
+    """What is physically wrong with an inertia tensor, or ``None`` if nothing is.
+
+    Checks: a finite symmetric 3x3 matrix, positive definite, and principal
+    moments satisfying the triangle inequality (each <= the sum of the other two,
+    to a relative tolerance of 1e-9), which every real mass distribution does.
+    """
+    arr = np.asarray(tensor, dtype=float)
+    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
+        return f"expected a finite 3x3 matrix, got {arr.tolist()!r}"
+    scale = float(np.max(np.abs(arr)))
+    if not np.allclose(arr, arr.T, rtol=0.0, atol=_INERTIA_RTOL * scale):
+        return f"expected a symmetric matrix, got {arr.tolist()!r}"
+    principal = np.linalg.eigvalsh(arr)
+    shown = ", ".join(f"{v:.6g}" for v in principal)
+    if principal[0] <= 0:
+        return (
+            f"expected a positive definite tensor, got principal moments [{shown}] kg*m^2 "
+            f"(a product of inertia too large for the moments of inertia?)"
+        )
+    total = float(np.sum(principal))
+    largest = float(principal[-1])
+    if largest > (total - largest) + _INERTIA_RTOL * total:
+        return (
+            f"expected principal moments with each <= the sum of the other two "
+            f"(triangle inequality), got [{shown}] kg*m^2: {largest:.6g} > "
+            f"{total - largest:.6g}"
+        )
+    return None
+
+
+def _is_default_zero(v: Any) -> bool:
+    """True for a numeric all-zero tuple/list, the AeroOutput default for thrust."""
+    return isinstance(v, (tuple, list)) and all(
+        isinstance(c, (int, float)) and c == 0 for c in v
+    )
+
+
+def _as_vec3(v: Any) -> Any:
+    if isinstance(v, (tuple, list)):
+        v = bk.vector(*v)
+    return bk.as_vector3(v)
+
+
+def _add3(a: Any, b: Any) -> Any:
+    """Sum of two body-axis 3-vectors of any backend kind."""
+    if _is_default_zero(a):
+        return b
+    if _is_default_zero(b):
+        return a
+    a, b = _as_vec3(a), _as_vec3(b)
+    if bk.is_casadi(a) != bk.is_casadi(b):
+        a, b = (a, ca.DM(np.asarray(b))) if bk.is_casadi(a) else (ca.DM(np.asarray(a)), b)
+    return a + b
+
+
+@dataclass(frozen=True, eq=False)
+class Aircraft:
+    """One aircraft: mass properties, geometry, controls, aerodynamic and propulsion models.
+
+    Attributes
+    ----------
+    name : short name
+    mass : m [kg]
+    inertia : 3x3 inertia tensor about the c.m., body axes [kg m^2], with the
+        usual sign: ``[[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]]``
+    geometry : reference geometry
+    controls : control inputs, in the order of the input vector
+    settings : configuration settings (gear, spoilers, ...)
+    aero : aerodynamic model (:class:`symfd.aircraft.aero.AeroModel`)
+    propulsion : propulsion model with ``thrust(inp) -> (force, moment)``, or None
+    trim_effectors : names of the controls a longitudinal trim adjusts by
+        default; the other controls are held at the values the caller gives
+    source : file the aircraft was read from (``"<memory>"`` if built in code)
+    description : free text
+    """
+
+    name: str
+    mass: float
+    inertia: np.ndarray
+    geometry: Geometry
+    controls: tuple[Control, ...]
+    settings: tuple[Setting, ...]
+    aero: AeroModel
+    propulsion: PropulsionModel | None = None
+    trim_effectors: tuple[str, ...] = ()
+    source: str = "<memory>"
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "controls", tuple(self.controls))
+        object.__setattr__(self, "settings", tuple(self.settings))
+        object.__setattr__(self, "trim_effectors", tuple(self.trim_effectors))
+        inertia = np.array(self.inertia, dtype=float)
+        self._check_mass(inertia)
+        inertia.setflags(write=False)
+        object.__setattr__(self, "inertia", inertia)
+        self._check_names()
+
+    def _fail(self, message: str) -> None:
+        raise AircraftError(f"{self.source}: aircraft {self.name!r}: {message}")
+
+    def _check_mass(self, inertia: np.ndarray) -> None:
+        if not (math.isfinite(self.mass) and self.mass > 0):
+            self._fail(f"mass: expected a positive mass [kg], got {self.mass!r}")
+        problem = inertia_problem(inertia)
+        if problem is not None:
+            self._fail(f"inertia: {problem}")
+
+    def _check_names(self) -> None:
+        for kind, names in (("control", self.control_names), ("setting", self.setting_names)):
+            duplicates = sorted({n for n in names if names.count(n) > 1})
+            if duplicates:
+                self._fail(f"{kind}s: expected unique names, got duplicates {duplicates}")
+        unknown = [n for n in self.trim_effectors if n not in self.control_names]
+        if unknown:
+            self._fail(
+                f"trim_effectors: expected names of controls {list(self.control_names)}, "
+                f"got unknown {unknown}"
+            )
+        throttle = getattr(self.propulsion, "throttle", None)
+        if throttle is not None and throttle not in self.control_names:
+            self._fail(
+                f"propulsion throttle: expected one of the controls "
+                f"{list(self.control_names)}, got {throttle!r}"
+            )
+
+    # --- names and indices -------------------------------------------------------------------
+
+    @property
+    def control_names(self) -> tuple[str, ...]:
+        """Names of the controls, in input-vector order."""
+        return tuple(c.name for c in self.controls)
+
+    @property
+    def setting_names(self) -> tuple[str, ...]:
+        """Names of the configuration settings."""
+        return tuple(s.name for s in self.settings)
+
+    @property
+    def setting_defaults(self) -> dict[str, float]:
+        """Setting name -> default value."""
+        return {s.name: s.default for s in self.settings}
+
+    @property
+    def control_lower(self) -> np.ndarray:
+        """Lower control limits, in input-vector order [rad or -]."""
+        return np.array([c.min for c in self.controls])
+
+    @property
+    def control_upper(self) -> np.ndarray:
+        """Upper control limits, in input-vector order [rad or -]."""
+        return np.array([c.max for c in self.controls])
+
+    def control_index(self, name: str) -> int:
+        """Position of control ``name`` in the input vector.
+
+        Raises
+        ------
+        ModelError
+            Unknown control name.
+        """
+        try:
+            return self.control_names.index(name)
+        except ValueError:
+            raise ModelError(
+                f"unknown control {name!r} of aircraft {self.name!r}; expected one of "
+                f"{list(self.control_names)}"
+            ) from None
+
+    def control(self, name: str) -> Control:
+        """The :class:`Control` called ``name`` (ModelError if unknown)."""
+        return self.controls[self.control_index(name)]
+
+    # --- inertia components ------------------------------------------------------------------
+
+    @property
+    def Ixx(self) -> float:
+        """Moment of inertia about body x [kg m^2]."""
+        return float(self.inertia[0, 0])
+
+    @property
+    def Iyy(self) -> float:
+        """Moment of inertia about body y [kg m^2]."""
+        return float(self.inertia[1, 1])
+
+    @property
+    def Izz(self) -> float:
+        """Moment of inertia about body z [kg m^2]."""
+        return float(self.inertia[2, 2])
+
+    @property
+    def Ixz(self) -> float:
+        """Product of inertia Ixz = integral of x z dm [kg m^2] (tensor entry is -Ixz)."""
+        return float(-self.inertia[0, 2])
+
+    @property
+    def Ixy(self) -> float:
+        """Product of inertia Ixy = integral of x y dm [kg m^2] (tensor entry is -Ixy)."""
+        return float(-self.inertia[0, 1])
+
+    @property
+    def Iyz(self) -> float:
+        """Product of inertia Iyz = integral of y z dm [kg m^2] (tensor entry is -Iyz)."""
+        return float(-self.inertia[1, 2])
+
+    # --- evaluation --------------------------------------------------------------------------
+
+    def complete_input(self, inp: AeroInput) -> AeroInput:
+        """Check the control names of ``inp`` and fill in default settings.
+
+        Raises
+        ------
+        ModelError
+            A control missing or unknown, or an unknown setting.
+        """
+        known = set(self.control_names)
+        missing = [n for n in self.control_names if n not in inp.controls]
+        unknown = sorted(set(inp.controls) - known)
+        if missing or unknown:
+            raise ModelError(
+                f"controls of aircraft {self.name!r}: expected exactly "
+                f"{list(self.control_names)}, got missing {missing} and unknown {unknown}"
+            )
+        unknown_settings = sorted(set(inp.settings) - set(self.setting_names))
+        if unknown_settings:
+            raise ModelError(
+                f"settings of aircraft {self.name!r}: expected names among "
+                f"{list(self.setting_names)}, got unknown {unknown_settings}"
+            )
+        settings = {**self.setting_defaults, **dict(inp.settings)}
+        return replace(inp, settings=settings)
+
+    def evaluate(self, inp: AeroInput) -> AeroOutput:
+        """Aerodynamic forces and moments plus thrust at one instant.
+
+        Calls the aerodynamic model with ``inp`` (settings not given take their
+        defaults) and adds the propulsion model's force and moment to the output's
+        ``thrust`` and ``thrust_moment`` (summed with any thrust the aerodynamic
+        model returns itself).
+
+        Parameters
+        ----------
+        inp : air data, body rates and all controls by name (see :class:`AeroInput`)
+
+        Returns
+        -------
+        AeroOutput
+            ``force`` in the frame named by ``force_frame``, ``moment`` about the
+            c.m. in body axes, ``thrust``/``thrust_moment`` in body axes.
+
+        Raises
+        ------
+        ModelError
+            A control missing or unknown, or an unknown setting name.
+        """
+        inp = self.complete_input(inp)
+        out = self.aero.evaluate(inp)
+        if self.propulsion is None:
+            return out
+        force, moment = self.propulsion.thrust(inp)
+        return replace(
+            out,
+            thrust=_add3(out.thrust, force),
+            thrust_moment=_add3(out.thrust_moment, moment),
+        )
+
+
+# Imported last: fileformat builds the classes defined above.
+from symfd.aircraft.fileformat import builtin_aircraft, load_aircraft  # noqa: E402

@@ -1,0 +1,518 @@
+"""The aircraft file format (TOML) and the loader of built-in and user aircraft.
+
+An aircraft file has the sections below; ``*`` marks required fields. Every
+dimensional quantity is a string ``"<number> <unit>"`` (:mod:`symfd.aircraft.units`),
+converted to SI on load. Unknown sections and keys are errors (typos are not
+ignored), as are missing required fields, units of the wrong dimension and
+non-physical values; each message names the file, the field, the value and
+what was expected.
+
+``[aircraft]``
+    ``name*`` (str), ``description`` (str).
+``[mass]``
+    ``mass*`` (mass), ``Ixx*``, ``Iyy*``, ``Izz*``, ``Ixz*``, ``Ixy``, ``Iyz``
+    (inertia, about the c.m., body axes; products default to 0; the tensor is
+    ``[[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]]`` and must be
+    positive definite with principal moments obeying the triangle inequality).
+``[geometry]``
+    ``S*`` (area), ``b*``, ``cbar*`` (length), all positive; ``[geometry.extras]``:
+    free-form numbers or quantities read by the aerodynamic model.
+``[[controls]]`` (one table per control, in input-vector order)
+    ``name*`` (identifier), ``unit*`` (``"rad"`` or ``"-"``), ``limits*``
+    (``[min, max]`` as angles for ``"rad"``, numbers for ``"-"``; min < max),
+    ``description``.
+``[[settings]]``
+    ``name*``, ``default*`` (number), ``description``.
+``[propulsion]`` (optional)
+    ``kind* = "throttle"``, ``max_thrust*`` (force), ``density_exponent*`` (number),
+    ``reference_density*`` (density), ``throttle*`` (name of a ``"-"`` control),
+    ``position`` (3 lengths, default origin), ``direction`` (3 numbers, unit
+    vector, default ``[1, 0, 0]``).
+``[aero]``
+    ``kind* = "linear"``: ``[aero.coefficients]*`` and ``[aero.controls.<name>]``
+    (see :mod:`symfd.aircraft.linear_aero`); or ``kind* = "python"``:
+    ``model* = "module:Class"`` built as ``Class(geometry, parameters)`` with
+    ``parameters`` the ``[aero.parameters]`` table converted to SI floats (nested
+    tables become nested dicts). A python model is imported and run: load only
+    trusted files.
+``[trim]`` (optional)
+    ``effectors``: names of the controls a longitudinal trim adjusts by default.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any, NoReturn
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+from symfd.aircraft import (
+    Aircraft,
+    Control,
+    Geometry,
+    Setting,
+    inertia_problem,
+    inertia_tensor,
+)
+from symfd.aircraft.linear_aero import LinearAero
+from symfd.aircraft.propulsion import ThrottleThrust
+from symfd.aircraft.units import parse_any_quantity, parse_quantity
+from symfd.errors import AircraftError
+
+__all__ = [
+    "SECTIONS",
+    "AERO_KINDS",
+    "PROPULSION_KINDS",
+    "builtin_aircraft",
+    "load_aircraft",
+    "loads_aircraft",
+    "parse_aircraft",
+]
+
+SECTIONS: tuple[str, ...] = (
+    "aircraft", "mass", "geometry", "controls", "settings", "propulsion", "aero", "trim",
+)
+"""Top-level sections of an aircraft file."""
+
+_REQUIRED_SECTIONS = ("aircraft", "mass", "geometry", "controls", "aero")
+
+AERO_KINDS: tuple[str, ...] = ("linear", "python")
+"""Values of ``[aero] kind``."""
+
+PROPULSION_KINDS: tuple[str, ...] = ("throttle",)
+"""Values of ``[propulsion] kind``."""
+
+_DATA_PACKAGE = "symfd"
+_DATA_DIR = "data"
+
+
+class _Reader:
+    """Field access with error messages naming the file and the field."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, field: str, message: str) -> NoReturn:
+        raise AircraftError(f"{self.source}: field '{field}': {message}")
+
+    def table(
+        self,
+        value: Any,
+        field: str,
+        required: Sequence[str] = (),
+        optional: Sequence[str] = (),
+    ) -> Mapping[str, Any]:
+        """``value`` as a table with exactly the allowed keys, all required ones present."""
+        if not isinstance(value, Mapping):
+            self.fail(field, f"expected a table, got {value!r}")
+        allowed = list(required) + list(optional)
+        unknown = [k for k in value if k not in allowed]
+        if unknown:
+            self.fail(
+                f"{field}.{unknown[0]}" if field else unknown[0],
+                f"unknown key(s) {unknown}; expected keys among {allowed}",
+            )
+        missing = [k for k in required if k not in value]
+        if missing:
+            self.fail(
+                f"{field}.{missing[0]}" if field else missing[0],
+                f"missing required field(s) {missing} in '{field or 'top level'}'; "
+                f"expected all of {list(required)}",
+            )
+        return value
+
+    def string(self, value: Any, field: str) -> str:
+        if not isinstance(value, str):
+            self.fail(field, f"expected a string, got {value!r}")
+        return value
+
+    def quantity(self, value: Any, field: str, dimension: str, positive: bool = False) -> float:
+        number = parse_quantity(value, dimension, field=field, source=self.source)
+        if positive and not number > 0:
+            self.fail(field, f"expected a positive {dimension}, got {value!r}")
+        return number
+
+    def array(self, value: Any, field: str, length: int | None = None) -> list[Any]:
+        if not isinstance(value, list):
+            self.fail(field, f"expected an array, got {value!r}")
+        if length is not None and len(value) != length:
+            self.fail(field, f"expected an array of {length} entries, got {len(value)}: {value!r}")
+        return value
+
+    def numbers(self, value: Any, field: str) -> dict[str, Any]:
+        """A free-form table of numbers/quantities (nested tables allowed) in SI."""
+        if not isinstance(value, Mapping):
+            self.fail(field, f"expected a table, got {value!r}")
+        out: dict[str, Any] = {}
+        for key, item in value.items():
+            sub = f"{field}.{key}"
+            if isinstance(item, Mapping):
+                out[key] = self.numbers(item, sub)
+            elif isinstance(item, bool):
+                self.fail(sub, f"expected a number or '<number> <unit>', got {item!r}")
+            else:
+                out[key] = parse_any_quantity(item, field=sub, source=self.source)
+        return out
+
+
+# --- sections ----------------------------------------------------------------------------------
+
+
+def _read_header(r: _Reader, data: Any) -> tuple[str, str]:
+    t = r.table(data, "aircraft", required=("name",), optional=("description",))
+    name = r.string(t["name"], "aircraft.name")
+    description = r.string(t.get("description", ""), "aircraft.description")
+    return name, description
+
+
+def _read_mass(r: _Reader, data: Any) -> tuple[float, Any]:
+    t = r.table(
+        data, "mass", required=("mass", "Ixx", "Iyy", "Izz", "Ixz"), optional=("Ixy", "Iyz")
+    )
+    mass = r.quantity(t["mass"], "mass.mass", "mass", positive=True)
+    moments = {
+        k: r.quantity(t.get(k, "0 kg*m^2"), f"mass.{k}", "inertia")
+        for k in ("Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz")
+    }
+    tensor = inertia_tensor(**moments)
+    problem = inertia_problem(tensor)
+    if problem is not None:
+        given = ", ".join(f"{k} = {t[k]!r}" for k in moments if k in t)
+        r.fail("mass.Ixx/Iyy/Izz/Ixz/Ixy/Iyz", f"inertia tensor from {given}: {problem}")
+    return mass, tensor
+
+
+def _read_geometry(r: _Reader, data: Any) -> Geometry:
+    t = r.table(data, "geometry", required=("S", "b", "cbar"), optional=("extras",))
+    S = r.quantity(t["S"], "geometry.S", "area", positive=True)
+    b = r.quantity(t["b"], "geometry.b", "length", positive=True)
+    cbar = r.quantity(t["cbar"], "geometry.cbar", "length", positive=True)
+    extras = r.numbers(t.get("extras", {}), "geometry.extras")
+    nested = [k for k, v in extras.items() if isinstance(v, Mapping)]
+    if nested:
+        r.fail(f"geometry.extras.{nested[0]}", "expected a number or quantity, got a table")
+    return Geometry(S=S, b=b, cbar=cbar, extras=extras)
+
+
+def _read_control(r: _Reader, data: Any, field: str) -> Control:
+    t = r.table(data, field, required=("name", "unit", "limits"), optional=("description",))
+    name = r.string(t["name"], f"{field}.name")
+    field = f"{field} ({name})"
+    unit = r.string(t["unit"], f"{field}.unit")
+    if unit not in ("rad", "-"):
+        r.fail(f"{field}.unit", f"expected 'rad' (a deflection) or '-' (a fraction), got {unit!r}")
+    dimension = "angle" if unit == "rad" else "dimensionless"
+    limits = r.array(t["limits"], f"{field}.limits", length=2)
+    lo, hi = (r.quantity(v, f"{field}.limits", dimension) for v in limits)
+    if not lo < hi:
+        r.fail(
+            f"{field}.limits",
+            f"expected [min, max] with min < max, got {limits!r} (= [{lo!r}, {hi!r}] {unit})",
+        )
+    description = r.string(t.get("description", ""), f"{field}.description")
+    try:
+        return Control(name=name, unit=unit, min=lo, max=hi, description=description)
+    except AircraftError as exc:
+        r.fail(field, str(exc))
+
+
+def _read_controls(r: _Reader, data: Any) -> tuple[Control, ...]:
+    items = r.array(data, "controls")
+    controls = tuple(_read_control(r, item, f"controls[{i}]") for i, item in enumerate(items))
+    _check_unique(r, "controls", [c.name for c in controls])
+    return controls
+
+
+def _check_unique(r: _Reader, field: str, names: list[str]) -> None:
+    for i, name in enumerate(names):
+        if name in names[:i]:
+            r.fail(
+                f"{field}[{i}].name",
+                f"expected unique names, got {name!r} again (first at {field}"
+                f"[{names.index(name)}])",
+            )
+
+
+def _read_setting(r: _Reader, data: Any, field: str) -> Setting:
+    t = r.table(data, field, required=("name", "default"), optional=("description",))
+    name = r.string(t["name"], f"{field}.name")
+    field = f"{field} ({name})"
+    default = r.quantity(t["default"], f"{field}.default", "dimensionless")
+    description = r.string(t.get("description", ""), f"{field}.description")
+    try:
+        return Setting(name=name, default=default, description=description)
+    except AircraftError as exc:
+        r.fail(field, str(exc))
+
+
+def _read_settings(r: _Reader, data: Any) -> tuple[Setting, ...]:
+    items = r.array(data, "settings")
+    settings = tuple(_read_setting(r, item, f"settings[{i}]") for i, item in enumerate(items))
+    _check_unique(r, "settings", [s.name for s in settings])
+    return settings
+
+
+def _read_propulsion(r: _Reader, data: Any, controls: Sequence[Control]) -> ThrottleThrust:
+    if not isinstance(data, Mapping):
+        r.fail("propulsion", f"expected a table, got {data!r}")
+    kind = data.get("kind")
+    if kind not in PROPULSION_KINDS:
+        r.fail("propulsion.kind", f"expected one of {list(PROPULSION_KINDS)}, got {kind!r}")
+    t = r.table(
+        data,
+        "propulsion",
+        required=("kind", "max_thrust", "density_exponent", "reference_density", "throttle"),
+        optional=("position", "direction"),
+    )
+    throttle = r.string(t["throttle"], "propulsion.throttle")
+    units = {c.name: c.unit for c in controls}
+    if units.get(throttle) != "-":
+        r.fail(
+            "propulsion.throttle",
+            f"expected the name of a declared control with unit '-' among "
+            f"{[n for n, u in units.items() if u == '-']}, got {throttle!r}",
+        )
+    position = r.array(t.get("position", ["0 m", "0 m", "0 m"]), "propulsion.position", 3)
+    direction = r.array(t.get("direction", [1.0, 0.0, 0.0]), "propulsion.direction", 3)
+    max_thrust = r.quantity(t["max_thrust"], "propulsion.max_thrust", "force", positive=True)
+    exponent = r.quantity(t["density_exponent"], "propulsion.density_exponent", "dimensionless")
+    density = r.quantity(
+        t["reference_density"], "propulsion.reference_density", "density", positive=True
+    )
+    try:
+        return ThrottleThrust(
+            max_thrust=max_thrust,
+            density_exponent=exponent,
+            reference_density=density,
+            throttle=throttle,
+            position=tuple(r.quantity(v, "propulsion.position", "length") for v in position),
+            direction=tuple(
+                r.quantity(v, "propulsion.direction", "dimensionless") for v in direction
+            ),
+        )
+    except AircraftError as exc:
+        if str(exc).startswith(r.source):
+            raise
+        r.fail("propulsion", str(exc))
+
+
+def _read_linear_aero(
+    r: _Reader, t: Mapping[str, Any], geometry: Geometry, controls: Sequence[Control]
+) -> LinearAero:
+    r.table(t, "aero", required=("kind", "coefficients"), optional=("controls",))
+    coefficients = r.numbers(t["coefficients"], "aero.coefficients")
+    for name, value in coefficients.items():
+        if isinstance(value, Mapping):
+            r.fail(f"aero.coefficients.{name}", "expected a number, got a table")
+    derivatives = r.numbers(t.get("controls", {}), "aero.controls")
+    for name, table in derivatives.items():
+        if not isinstance(table, Mapping):
+            r.fail(f"aero.controls.{name}", f"expected a table of derivatives, got {table!r}")
+        nested = [k for k, v in table.items() if isinstance(v, Mapping)]
+        if nested:
+            r.fail(f"aero.controls.{name}.{nested[0]}", "expected a number, got a table")
+    return LinearAero(
+        geometry,
+        coefficients,
+        derivatives,
+        known_controls=[c.name for c in controls],
+        source=r.source,
+    )
+
+
+def _import_model(r: _Reader, spec: Any) -> Any:
+    spec = r.string(spec, "aero.model")
+    module_name, sep, class_name = spec.partition(":")
+    if not (sep and module_name and class_name):
+        r.fail("aero.model", f"expected 'module:Class', got {spec!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        r.fail("aero.model", f"cannot import module {module_name!r} of {spec!r}: {exc}")
+    try:
+        return getattr(module, class_name)
+    except AttributeError:
+        r.fail("aero.model", f"module {module_name!r} has no class {class_name!r}")
+
+
+def _read_python_aero(
+    r: _Reader,
+    t: Mapping[str, Any],
+    geometry: Geometry,
+    controls: Sequence[Control],
+    settings: Sequence[Setting],
+) -> Any:
+    r.table(t, "aero", required=("kind", "model"), optional=("parameters",))
+    cls = _import_model(r, t["model"])
+    parameters = r.numbers(t.get("parameters", {}), "aero.parameters")
+    try:
+        model = cls(geometry, parameters)
+    except AircraftError as exc:
+        r.fail("aero.model", f"building {t['model']!r} failed: {exc}")
+    if not callable(getattr(model, "evaluate", None)):
+        r.fail("aero.model", f"expected a class with a method evaluate(inp), got {t['model']!r}")
+    _check_required_names(r, model, "controls", [c.name for c in controls])
+    _check_required_names(r, model, "settings", [s.name for s in settings])
+    return model
+
+
+def _check_required_names(r: _Reader, model: Any, kind: str, declared: list[str]) -> None:
+    required = getattr(model, f"required_{kind}", ())
+    missing = [n for n in required if n not in declared]
+    if missing:
+        r.fail(
+            kind,
+            f"the aero model {type(model).__name__} needs {kind} {list(required)}; "
+            f"expected them declared, missing {missing}",
+        )
+
+
+def _read_aero(
+    r: _Reader,
+    data: Any,
+    geometry: Geometry,
+    controls: Sequence[Control],
+    settings: Sequence[Setting],
+) -> Any:
+    if not isinstance(data, Mapping):
+        r.fail("aero", f"expected a table, got {data!r}")
+    if "kind" not in data:
+        r.fail("aero.kind", f"missing required field; expected one of {AERO_KINDS}")
+    kind = data["kind"]
+    if kind == "linear":
+        return _read_linear_aero(r, data, geometry, controls)
+    if kind == "python":
+        return _read_python_aero(r, data, geometry, controls, settings)
+    r.fail("aero.kind", f"unknown aero model kind {kind!r}; expected one of {AERO_KINDS}")
+
+
+def _read_trim(r: _Reader, data: Any, controls: Sequence[Control]) -> tuple[str, ...]:
+    t = r.table(data, "trim", optional=("effectors",))
+    effectors = r.array(t.get("effectors", []), "trim.effectors")
+    names = [c.name for c in controls]
+    for e in effectors:
+        if e not in names:
+            r.fail("trim.effectors", f"expected names of declared controls {names}, got {e!r}")
+    return tuple(effectors)
+
+
+# --- entry points ----------------------------------------------------------------------------
+
+
+def parse_aircraft(data: Mapping[str, Any], source: str = "<memory>") -> Aircraft:
+    """Build an :class:`Aircraft` from the parsed TOML document ``data``.
+
+    Parameters
+    ----------
+    data : the document as returned by ``tomllib.loads``
+    source : file name for error messages and :attr:`Aircraft.source`
+
+    Raises
+    ------
+    AircraftError
+        Any problem with the content (see the module docstring).
+    """
+    r = _Reader(source)
+    r.table(data, "", required=_REQUIRED_SECTIONS, optional=("settings", "propulsion", "trim"))
+    name, description = _read_header(r, data["aircraft"])
+    mass, inertia = _read_mass(r, data["mass"])
+    geometry = _read_geometry(r, data["geometry"])
+    controls = _read_controls(r, data["controls"])
+    settings = _read_settings(r, data.get("settings", []))
+    propulsion = (
+        _read_propulsion(r, data["propulsion"], controls) if "propulsion" in data else None
+    )
+    aero = _read_aero(r, data["aero"], geometry, controls, settings)
+    trim = _read_trim(r, data.get("trim", {}), controls)
+    return Aircraft(
+        name=name,
+        mass=mass,
+        inertia=inertia,
+        geometry=geometry,
+        controls=controls,
+        settings=settings,
+        aero=aero,
+        propulsion=propulsion,
+        trim_effectors=trim,
+        source=source,
+        description=description,
+    )
+
+
+def loads_aircraft(text: str, source: str = "<string>") -> Aircraft:
+    """Build an :class:`Aircraft` from the text of a TOML aircraft file.
+
+    Raises
+    ------
+    AircraftError
+        Invalid TOML or invalid content.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise AircraftError(f"{source}: invalid TOML: {exc}") from None
+    return parse_aircraft(data, source)
+
+
+def _data_dir() -> Any:
+    return resources.files(_DATA_PACKAGE) / _DATA_DIR
+
+
+def builtin_aircraft() -> tuple[str, ...]:
+    """Names of the built-in aircraft (files ``symfd/data/<name>.toml``)."""
+    names = (
+        entry.name[: -len(".toml")]
+        for entry in _data_dir().iterdir()
+        if entry.name.endswith(".toml")
+    )
+    return tuple(sorted(names))
+
+
+def _looks_like_path(name_or_path: str | os.PathLike[str]) -> bool:
+    if isinstance(name_or_path, os.PathLike):
+        return True
+    return name_or_path.endswith(".toml") or "/" in name_or_path or os.sep in name_or_path
+
+
+def load_aircraft(name_or_path: str | os.PathLike[str]) -> Aircraft:
+    """Load a built-in aircraft by name, or an aircraft file by path.
+
+    Parameters
+    ----------
+    name_or_path : a name from :func:`builtin_aircraft` (e.g. ``"bizjet"``), or the
+        path of a TOML file (a ``Path``, or a string containing ``/`` or ending in
+        ``.toml``)
+
+    Returns
+    -------
+    Aircraft
+
+    Raises
+    ------
+    AircraftError
+        Unknown built-in name (the message lists the built-in names), missing
+        file, invalid TOML, or invalid content.
+    """
+    if _looks_like_path(name_or_path):
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise AircraftError(
+                f"{path}: no such aircraft file; expected an existing TOML file or a built-in "
+                f"name among {list(builtin_aircraft())}"
+            )
+        return loads_aircraft(path.read_text(encoding="utf-8"), str(path))
+    names = builtin_aircraft()
+    if name_or_path not in names:
+        raise AircraftError(
+            f"unknown built-in aircraft {name_or_path!r}; expected one of {list(names)} "
+            "or the path of a .toml file"
+        )
+    resource = _data_dir() / f"{name_or_path}.toml"
+    return loads_aircraft(resource.read_text(encoding="utf-8"), str(resource))

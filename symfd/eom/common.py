@@ -1,0 +1,114 @@
+"""Pieces shared by the aircraft models: variables, parameters and validity checks."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from symfd.aircraft import inertia_problem
+from symfd.atmosphere import Atmosphere
+from symfd.attitude import check_euler_rate_singularity
+from symfd.eom.rigid_body import inertia_matrix
+from symfd.errors import AirDataError, ModelError
+from symfd.model import Variable, VariableSet
+
+MASS_PARAMETERS = (
+    Variable("mass", "kg", "aircraft mass m"),
+    Variable("Ixx", "kg*m^2", "moment of inertia about x_b", "body"),
+    Variable("Iyy", "kg*m^2", "moment of inertia about y_b", "body"),
+    Variable("Izz", "kg*m^2", "moment of inertia about z_b", "body"),
+    Variable("Ixz", "kg*m^2", "product of inertia, integral of x z dm", "body"),
+    Variable("Ixy", "kg*m^2", "product of inertia, integral of x y dm", "body"),
+    Variable("Iyz", "kg*m^2", "product of inertia, integral of y z dm", "body"),
+)
+WIND_PARAMETERS = (
+    Variable("wind_N", "m/s", "constant wind velocity, north component", "NED"),
+    Variable("wind_E", "m/s", "constant wind velocity, east component", "NED"),
+    Variable("wind_D", "m/s", "constant wind velocity, down component", "NED"),
+)
+RATE_STATES = (
+    Variable("p", "rad/s", "roll rate, body x component of the inertial angular velocity",
+             "body"),
+    Variable("q", "rad/s", "pitch rate, body y component of the inertial angular velocity",
+             "body"),
+    Variable("r", "rad/s", "yaw rate, body z component of the inertial angular velocity",
+             "body"),
+)
+
+
+def mass_parameter_values(aircraft: Any) -> list[float]:
+    """Default values of :data:`MASS_PARAMETERS` from an aircraft."""
+    return [aircraft.mass, aircraft.Ixx, aircraft.Iyy, aircraft.Izz, aircraft.Ixz,
+            aircraft.Ixy, aircraft.Iyz]
+
+
+def inertia_of(params: dict[str, Any]) -> Any:
+    """The inertia tensor from the parameter symbols by name."""
+    return inertia_matrix(params["Ixx"], params["Iyy"], params["Izz"], params["Ixz"],
+                          params["Ixy"], params["Iyz"])
+
+
+def control_inputs(aircraft: Any) -> tuple[Variable, ...]:
+    """The aircraft's controls as model inputs, with unit and limits in the description."""
+    out = []
+    for c in aircraft.controls:
+        out.append(Variable(c.name, c.unit, f"{c.description} [limits {c.min:g} to {c.max:g}]"))
+    return tuple(out)
+
+
+def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: positive mass and a physical inertia tensor."""
+    idx = {n: parameters.index(n) for n in ("mass", "Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz")}
+
+    def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+        mass = p[idx["mass"]]
+        if not mass > 0:
+            raise ModelError(f"parameter mass = {mass:g} kg: expected a positive mass")
+        tensor = np.asarray(inertia_matrix(*(p[idx[n]] for n in
+                                             ("Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz"))))
+        problem = inertia_problem(tensor)
+        if problem:
+            raise ModelError(f"parameters Ixx..Iyz: {problem}")
+
+    return check
+
+
+def air_check(fun: ca.Function, atmosphere: Atmosphere
+              ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: airspeed > 0 and altitude inside the atmosphere's range.
+
+    ``fun(x, u, p) -> (airspeed, h)``.
+    """
+
+    def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+        speed, altitude = (float(v) for v in fun(x, u, p))
+        if not speed > 0:
+            raise AirDataError(f"airspeed is {speed:g} m/s: alpha and beta are undefined at "
+                               "zero airspeed (expected an air-relative speed > 0)")
+        atmosphere.properties(altitude)
+
+    return check
+
+
+def euler_check(index: int) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: theta (state ``index``) away from the Euler-rate singularity."""
+
+    def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+        check_euler_rate_singularity(x[index])
+
+    return check
+
+
+def stack_outputs(pairs: Sequence[tuple[Variable, Any]]) -> tuple[VariableSet, Any]:
+    """The outputs' names and their SX column."""
+    return VariableSet("output", tuple(v for v, _ in pairs)), ca.vertcat(
+        *[ca.SX(e) for _, e in pairs])
+
+
+def coefficient_outputs(coefficients: dict[str, Any]) -> list[tuple[Variable, Any]]:
+    """The aerodynamic model's coefficients as outputs."""
+    return [(Variable(name, "-", f"aerodynamic coefficient {name}"), value)
+            for name, value in coefficients.items()]

@@ -1,0 +1,145 @@
+"""6-DOF aircraft model over a rotating, spherical Earth (chapter 5 of the summary).
+
+States: ``V_N, V_E, V_D`` velocity relative to the Earth-fixed frame C in NED
+components [m/s]; ``delta`` latitude, ``tau`` longitude [rad]; ``R`` distance
+from the Earth's centre [m]; ``p, q, r`` body rates relative to inertial
+space [rad/s]; ``phi, theta, psi`` Euler angles relative to the local NED
+frame E [rad].
+
+Everything is generated from the standard frame tree (I -> C -> E -> b):
+
+- kinematics (eq. 5.24-5.26): the velocity of E's origin in C, from the
+  tree's transport theorem, equals V; solved for delta_dot, tau_dot, R_dot;
+- dynamics (eq. 5.21-5.23): absolute acceleration of the c.m. (eq. 4.1 with
+  the rotating frame C) with the relative acceleration dV/dt|_C from
+  dV/dt|_E + Omega_EC x V, set equal to F/m and solved for V_dot;
+- attitude (eq. 5.46-5.51): Omega_bE = omega - Omega_EI^b from the tree,
+  then the Euler rates from the chain as for the flat Earth;
+- gravity: inverse square, mu / R^2 along z_E (eq. 4.4).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from symfd import airpath
+from symfd import backend as bk
+from symfd.atmosphere import Atmosphere, StandardAtmosphere1976
+from symfd.eom import common
+from symfd.eom.attitude_forms import EulerForm
+from symfd.eom.flat_earth import _settings
+from symfd.eom.loads import air_data_outputs, air_state, body_loads, load_factor_outputs
+from symfd.eom.rigid_body import rotational_dynamics, solve_affine
+from symfd.frames import point_acceleration, standard_frames, vector_derivative
+from symfd.model import Model, Variable, VariableSet, symbols
+
+EARTH_RATE = 7.2921159e-5
+"""Omega_t, the Earth's rotation rate [rad/s]."""
+EARTH_RADIUS = 6371000.0
+"""Mean Earth radius [m]."""
+EARTH_MU = 9.80665 * EARTH_RADIUS**2
+"""Gravitational parameter [m^3/s^2] giving g0 = 9.80665 m/s^2 at the mean radius."""
+
+VELOCITY_STATES = (
+    Variable("V_N", "m/s", "velocity relative to the Earth, north component", "NED"),
+    Variable("V_E", "m/s", "velocity relative to the Earth, east component", "NED"),
+    Variable("V_D", "m/s", "velocity relative to the Earth, down component", "NED"),
+)
+POSITION_STATES = (
+    Variable("delta", "rad", "geocentric latitude, positive north"),
+    Variable("tau", "rad", "longitude, positive east"),
+    Variable("R", "m", "distance of the c.m. from the Earth's centre"),
+)
+EARTH_PARAMETERS = (
+    Variable("Omega_t", "rad/s", "Earth rotation rate"),
+    Variable("R_earth", "m", "Earth radius (altitude h = R - R_earth)"),
+    Variable("mu", "m^3/s^2", "gravitational parameter G m_t"),
+)
+
+
+def rotating_earth_model(aircraft: Any, atmosphere: Atmosphere | None = None,
+                         settings: dict[str, float] | None = None,
+                         name: str | None = None) -> Model:
+    """The 6-DOF model of ``aircraft`` over a rotating spherical Earth (Euler attitude)."""
+    atmosphere = atmosphere or StandardAtmosphere1976()
+    tree = standard_frames()
+    form = EulerForm(tree)
+    name = name or f"{aircraft.name}_rotating"
+    sym = tree.symbols()
+    coord = {c: tree.coordinate(c) for c in ("delta", "tau", "R")}
+
+    states = VariableSet("state", VELOCITY_STATES + POSITION_STATES + common.RATE_STATES
+                         + form.variables)
+    inputs = VariableSet("input", common.control_inputs(aircraft))
+    parameters = VariableSet("parameter", common.MASS_PARAMETERS + EARTH_PARAMETERS
+                             + common.WIND_PARAMETERS)
+    v_ned, _ = symbols(VELOCITY_STATES)
+    position = ca.vertcat(*[coord[c].symbol for c in ("delta", "tau", "R")])
+    omega, _ = symbols(common.RATE_STATES)
+    x_att = form.state_symbols()
+    x = ca.vertcat(v_ned, position, omega, x_att)
+    u, u_by_name = symbols(inputs.variables)
+    par_vars = common.MASS_PARAMETERS + EARTH_PARAMETERS[1:] + common.WIND_PARAMETERS
+    p_rest, par = symbols(par_vars)
+    par["Omega_t"] = sym["Omega_t"]
+    p = ca.vertcat(p_rest[:7], sym["Omega_t"], p_rest[7:])
+
+    # Kinematics: velocity of E's origin (the c.m.) relative to C equals V (eq. 5.16).
+    rates = ca.vertcat(*[coord[c].rate for c in ("delta", "tau", "R")])
+    origin_velocity = tree.velocity("E", "C", r=[0.0, 0.0, 0.0], expressed_in="E").total
+    position_rates = solve_affine(origin_velocity - v_ned, rates)
+
+    def kinematic(expr: Any) -> Any:
+        return ca.substitute(ca.SX(expr), rates, position_rates)
+
+    # Translational dynamics: eq. 4.1 with the rotating frame C, in E components.
+    radius = coord["R"].symbol
+    v_dot = ca.SX.sym("V_dot", 3)
+    relative = vector_derivative(v_ned, v_dot, kinematic(tree.angular_velocity(
+        "E", "C", expressed_in="E")))
+    omega_ci = tree.angular_velocity("C", "I", expressed_in="E")
+    terms = point_acceleration(ca.vertcat(0, 0, -radius), v_ned, relative, ca.SX.zeros(3),
+                               omega_ci, ca.SX.zeros(3))
+
+    t_be = form.dcm(x_att)
+    altitude = radius - par["R_earth"]
+    wind_b = bk.matvec(t_be, ca.vertcat(par["wind_N"], par["wind_E"], par["wind_D"]))
+    air = air_state(bk.matvec(t_be, v_ned) - wind_b, altitude, atmosphere)
+    loads = body_loads(aircraft, air, omega, u_by_name, _settings(aircraft, settings))
+    gravity_e = ca.vertcat(0, 0, par["mu"] / radius**2)  # eq. 4.4
+    force_e = bk.matvec(t_be.T, loads.contact_force) + par["mass"] * gravity_e
+    v_ned_dot = solve_affine(par["mass"] * terms.total - force_e, v_dot)
+
+    # Attitude: Omega_bE^b = Omega_bI^b - Omega_EI^b (eq. 5.36-5.38).
+    omega_ei_b = kinematic(tree.angular_velocity("E", "I", expressed_in="b"))
+    xdot = ca.vertcat(v_ned_dot, position_rates,
+                      rotational_dynamics(common.inertia_of(par), omega, loads.moment),
+                      form.rates(x_att, omega - omega_ei_b))
+
+    _, chi, gamma = airpath.flight_path(v_ned[0], v_ned[1], v_ned[2])
+    outputs, y = common.stack_outputs([
+        *air_data_outputs(air),
+        (Variable("gamma", "rad", "flight-path angle relative to the Earth, positive up"),
+         gamma),
+        (Variable("chi", "rad", "track angle, atan2(V_E, V_N)"), chi),
+        *load_factor_outputs(loads.contact_force, par["mass"]),
+        *common.coefficient_outputs(loads.coefficients),
+    ])
+    defaults = [*common.mass_parameter_values(aircraft), EARTH_RATE, EARTH_RADIUS, EARTH_MU,
+                0, 0, 0]
+    air_fun = ca.Function(f"{name}_air_check", [x, u, p], [air.airspeed, altitude],
+                          ["x", "u", "p"], ["airspeed", "h"])
+    checks = (common.mass_check(parameters), common.air_check(air_fun, atmosphere),
+              common.euler_check(states.index("theta")))
+    return Model(name=name, states=states, inputs=inputs, parameters=parameters,
+                 outputs=outputs, x=x, u=u, p=p, xdot=xdot, y=y,
+                 default_parameters=np.array(defaults, dtype=float),
+                 description=f"{aircraft.name}: 6-DOF, rotating spherical Earth, Euler "
+                             f"attitude, inverse-square gravity, {atmosphere.name}",
+                 meta={"aircraft": aircraft, "attitude": "euler", "earth": "rotating",
+                       "atmosphere": atmosphere, "form": form,
+                       "settings": _settings(aircraft, settings)},
+                 checks=checks)

@@ -1,0 +1,332 @@
+"""Nonlinear simulation of symfd models with CasADi integrators.
+
+``simulate`` integrates a model from an initial state with a control history
+(constant, by name, a function of time, or sampled), with a variable-step
+integrator (CVODES, for accuracy) or fixed-step RK4, and optional stop
+events located to the integrator's accuracy. The result is a
+:class:`TimeSeries` with one named column per state, input and output.
+
+Controls are evaluated at the start of each output interval and held over it
+(zero-order hold at the output rate); choose ``dt`` accordingly.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from symfd.errors import ModelError, SymfdError
+from symfd.model import Model
+
+METHODS = ("cvodes", "rk4")
+
+
+class SimulationError(SymfdError, RuntimeError):
+    """The integrator failed (e.g. the state left the model's valid region)."""
+
+
+@dataclass(frozen=True)
+class Event:
+    """A stop condition: the simulation ends where ``function`` crosses zero.
+
+    ``function(model) -> SX`` builds a scalar expression of ``model.x``,
+    ``model.u``, ``model.p``; ``direction`` -1 stops on a downward crossing,
+    +1 upward, 0 either way.
+    """
+
+    name: str
+    function: Callable[[Model], Any]
+    direction: int = -1
+
+
+def ground_contact() -> Event:
+    """Stop when the altitude h reaches zero (descending)."""
+    return Event("ground_contact", lambda m: _output_expr(m, "h"), -1)
+
+
+def stall(alpha_max: float) -> Event:
+    """Stop when the angle of attack exceeds ``alpha_max`` [rad]."""
+    return Event("stall", lambda m: alpha_max - _output_expr(m, "alpha"), -1)
+
+
+def euler_singularity(margin: float = 1e-6) -> Event:
+    """Stop when |cos(theta)| of an Euler-angle model falls to ``margin``."""
+    return Event("euler_singularity",
+                 lambda m: ca.cos(m.x[m.states.index("theta")]) - margin, -1)
+
+
+def _output_expr(model: Model, name: str) -> Any:
+    return model.y[model.outputs.index(name)]
+
+
+@dataclass
+class TimeSeries:
+    """Simulation results: time and named columns (SI units, radians).
+
+    Attributes
+    ----------
+    t : times [s]
+    columns : name -> values at each time (states, inputs, outputs)
+    units : name -> unit
+    kinds : name -> 'state', 'input' or 'output'
+    meta : model name, method, stop reason, drift figures
+    """
+
+    t: np.ndarray
+    columns: dict[str, np.ndarray]
+    units: dict[str, str]
+    kinds: dict[str, str]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "t":
+            return self.t
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise ModelError(f"unknown column {name!r}: expected t or one of "
+                             f"{', '.join(self.columns)}") from None
+
+    @property
+    def names(self) -> list[str]:
+        """Column names (without t)."""
+        return list(self.columns)
+
+    @property
+    def stop_reason(self) -> str | None:
+        """The event that ended the simulation, or None if it ran to the end."""
+        return self.meta.get("stop_reason")
+
+    def save(self, path: str | Path) -> Path:
+        """Write to ``.csv`` (header with units) or ``.npz``, chosen by the extension."""
+        path = Path(path)
+        if path.suffix == ".csv":
+            with path.open("w", newline="") as fh:
+                writer = csv.writer(fh)
+                writer.writerow(["t", *self.columns])
+                for i in range(self.t.size):
+                    writer.writerow([repr(float(self.t[i])),
+                                     *[repr(float(c[i])) for c in self.columns.values()]])
+        elif path.suffix == ".npz":
+            np.savez(path, t=self.t, **self.columns,
+                     units=np.array([f"{k}={v}" for k, v in self.units.items()]))
+        else:
+            raise ModelError(f"unknown output format {path.suffix!r} for {path}: "
+                             "expected .csv or .npz")
+        return path
+
+    @classmethod
+    def load_csv(cls, path: str | Path) -> dict[str, np.ndarray]:
+        """Columns of a CSV written by :meth:`save` (name -> array, including t)."""
+        with Path(path).open() as fh:
+            rows = list(csv.reader(fh))
+        data = np.array(rows[1:], dtype=float)
+        return {name: data[:, i] for i, name in enumerate(rows[0])}
+
+
+def _control_function(model: Model, u: Any) -> Callable[[float], np.ndarray]:
+    """Normalise the accepted control-history forms to ``t -> input vector``."""
+    if u is None:
+        return lambda t: np.zeros(model.nu)
+    if callable(u):
+        return lambda t: np.asarray(u(t), dtype=float).ravel()
+    if isinstance(u, tuple) and len(u) == 2:
+        times, values = (np.asarray(a, dtype=float) for a in u)
+        if values.shape != (times.size, model.nu):
+            raise ModelError(f"sampled controls: expected an array of shape ({times.size}, "
+                             f"{model.nu}) for inputs {', '.join(model.inputs.names)}, "
+                             f"got {values.shape}")
+        return lambda t: np.array([np.interp(t, times, values[:, j]) for j in range(model.nu)])
+    if isinstance(u, Mapping):
+        base = np.zeros(model.nu)
+        funcs = {}
+        for name, value in u.items():
+            idx = model.inputs.index(name)
+            if callable(value):
+                funcs[idx] = value
+            else:
+                base[idx] = float(value)
+
+        def by_name(t: float) -> np.ndarray:
+            out = base.copy()
+            for idx, fun in funcs.items():
+                out[idx] = float(fun(t))
+            return out
+
+        return by_name
+    vec = model.inputs.vector(base=np.asarray(u, dtype=float))
+    return lambda t: vec
+
+
+def unit_step_integrator(model: Model, method: str = "cvodes", rtol: float = 1e-10,
+                         atol: float = 1e-10, substeps: int = 4) -> ca.Function:
+    """``<model>_<method>_step(x0, u, p, dt) -> xf``: one step of length ``dt``.
+
+    The ODE is integrated over unit time with ``dt`` scaling the right-hand
+    side, so one integrator object serves every step length (event location).
+    """
+    dt = ca.SX.sym("dt")
+    x, u, p = model.x, model.u, model.p
+    name = f"{model.name}_{method}_step"
+    if method == "cvodes":
+        dae = {"x": x, "p": ca.vertcat(u, p, dt), "ode": dt * model.xdot}
+        integ = ca.integrator(f"{model.name}_cvodes", "cvodes", dae, 0.0, 1.0,
+                              {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
+        xf = integ(x0=x, p=ca.vertcat(u, p, dt))["xf"]
+    elif method == "rk4":
+        xf = rk4_expression(model, x, u, p, dt, substeps)
+    else:
+        raise ModelError(f"unknown integration method {method!r}: expected one of "
+                         f"{', '.join(METHODS)}")
+    return ca.Function(name, [x, u, p, dt], [xf], ["x0", "u", "p", "dt"], ["xf"])
+
+
+def rk4_expression(model: Model, x: Any, u: Any, p: Any, dt: Any, substeps: int = 1) -> Any:
+    """Classical fourth-order Runge-Kutta over ``dt`` in ``substeps`` equal sub-steps."""
+    if substeps < 1:
+        raise ModelError(f"substeps must be >= 1, got {substeps}")
+    f = model.f
+    h = dt / substeps
+    for _ in range(substeps):
+        k1 = f(x, u, p)
+        k2 = f(x + 0.5 * h * k1, u, p)
+        k3 = f(x + 0.5 * h * k2, u, p)
+        k4 = f(x + h * k3, u, p)
+        x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def simulate(model: Model, x0: Any, u: Any = None, p: Any = None, t_final: float = 10.0,
+             dt: float = 0.05, method: str = "cvodes", rtol: float = 1e-10, atol: float = 1e-10,
+             events: Sequence[Event] = (), substeps: int = 4) -> TimeSeries:
+    """Integrate ``model`` from ``x0`` over ``[0, t_final]``, output every ``dt``.
+
+    Parameters
+    ----------
+    model : the model
+    x0 : initial state vector (or a TrimResult-like object with ``.x``)
+    u : controls: None (zeros), an input vector, a name -> value/function map,
+        a function ``t -> input vector``, or sampled ``(times, values)``
+    p : parameter vector (default: the model's defaults)
+    t_final, dt : end time and output step [s]
+    method : 'cvodes' (variable step, ``rtol``/``atol``) or 'rk4' (``substeps`` per step)
+    events : stop conditions; an Euler-angle model always gets ``euler_singularity()``
+    """
+    if not t_final > 0 or not dt > 0:
+        raise ModelError(f"expected t_final > 0 and dt > 0, got t_final={t_final}, dt={dt}")
+    x0 = np.asarray(getattr(x0, "x", x0), dtype=float).ravel()
+    p = model.default_parameters if p is None else np.asarray(p, dtype=float)
+    control = _control_function(model, u)
+    model.dynamics(x0, control(0.0), p)  # validates sizes, names and the initial point
+    events = list(events)
+    if "theta" in model.states.names and "phi" in model.states.names:
+        events.append(euler_singularity())
+    step = unit_step_integrator(model, method, rtol, atol, substeps)
+    ev_fun = ca.Function(f"{model.name}_events", [model.x, model.u, model.p],
+                         [ca.vertcat(*[e.function(model) for e in events]) if events
+                          else ca.SX(0, 1)], ["x", "u", "p"], ["g"])
+
+    n_steps = int(math.ceil(t_final / dt - 1e-9))
+    times, xs, us = [0.0], [x0], [control(0.0)]
+    stop = None
+    g_prev = np.array(ev_fun(x0, us[0], p)).ravel()
+    singular = next((i for i, e in enumerate(events) if e.name == "euler_singularity"), None)
+    for k in range(n_steps):
+        t0 = times[-1]
+        h = min(dt, t_final - t0)
+        uk = control(t0)
+        try:
+            x1 = _step(step, xs[-1], uk, p, h, model, t0)
+            hit = _crossing(events, g_prev, np.array(ev_fun(x1, uk, p)).ravel())
+        except SimulationError:
+            if singular is None:
+                raise
+            hit = singular  # the Euler rates blew up inside the step: find where
+        if hit is not None:
+            h_event, x1 = _locate(step, ev_fun, hit, xs[-1], uk, p, h, model, t0)
+            times.append(t0 + h_event)
+            xs.append(x1)
+            us.append(uk)
+            stop = events[hit].name
+            break
+        times.append(t0 + h)
+        xs.append(x1)
+        us.append(control(t0 + h) if k + 1 < n_steps else uk)
+        g_prev = np.array(ev_fun(x1, uk, p)).ravel()
+    return _timeseries(model, np.array(times), np.array(xs), np.array(us), p, method, stop)
+
+
+def _step(step: ca.Function, x: np.ndarray, u: np.ndarray, p: np.ndarray, h: float,
+          model: Model, t0: float) -> np.ndarray:
+    try:
+        x1 = np.array(step(x, u, p, h)).ravel()
+    except RuntimeError as err:
+        raise SimulationError(f"{model.name}: integration failed between t = {t0:g} s and "
+                              f"{t0 + h:g} s ({str(err).splitlines()[-1][:200]})") from None
+    if not np.all(np.isfinite(x1)):
+        bad = [model.states.names[i] for i in np.flatnonzero(~np.isfinite(x1))]
+        raise SimulationError(f"{model.name}: non-finite state(s) {', '.join(bad)} after "
+                              f"t = {t0 + h:g} s")
+    return x1
+
+
+def _crossing(events: Sequence[Event], g0: np.ndarray, g1: np.ndarray) -> int | None:
+    for i, ev in enumerate(events):
+        down = g0[i] > 0 >= g1[i]
+        up = g0[i] < 0 <= g1[i]
+        if (ev.direction <= 0 and down) or (ev.direction >= 0 and up):
+            return i
+    return None
+
+
+def _locate(step: ca.Function, ev_fun: ca.Function, i: int, x0: np.ndarray, u: np.ndarray,
+            p: np.ndarray, h: float, model: Model, t0: float) -> tuple[float, np.ndarray]:
+    """Bisection on the step length for the zero of event ``i`` (to 1e-12 h).
+
+    A step that fails to integrate counts as past the event. Returns the step
+    length and the state there.
+    """
+    g0 = float(np.array(ev_fun(x0, u, p)).ravel()[i])
+    lo, hi = 0.0, h
+    x_lo, x_hi = x0, None
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        try:
+            x_mid = _step(step, x0, u, p, mid, model, t0)
+            crossed = (float(np.array(ev_fun(x_mid, u, p)).ravel()[i]) > 0) != (g0 > 0)
+        except SimulationError:
+            x_mid, crossed = None, True
+        if crossed:
+            hi, x_hi = mid, x_mid
+        else:
+            lo, x_lo = mid, x_mid
+        if hi - lo < 1e-12 * h:
+            break
+    return (hi, x_hi) if x_hi is not None else (lo, x_lo)
+
+
+def _timeseries(model: Model, t: np.ndarray, xs: np.ndarray, us: np.ndarray, p: np.ndarray,
+                method: str, stop: str | None) -> TimeSeries:
+    ys = np.array(model.h.map(t.size)(xs.T, us.T, np.tile(p[:, None], t.size))).T
+    columns: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    kinds: dict[str, str] = {}
+    for kind, vs, data in (("state", model.states, xs), ("input", model.inputs, us),
+                           ("output", model.outputs, ys)):
+        for j, v in enumerate(vs):
+            columns[v.name] = data[:, j]
+            units[v.name] = v.unit
+            kinds[v.name] = kind
+    meta: dict[str, Any] = {"model": model.name, "method": method, "stop_reason": stop}
+    if "quat_norm" in columns:
+        meta["quat_norm_drift"] = float(np.max(np.abs(columns["quat_norm"] - 1.0)))
+    if "dcm_error" in columns:
+        meta["dcm_drift"] = float(np.max(columns["dcm_error"]))
+    return TimeSeries(t, columns, units, kinds, meta)
