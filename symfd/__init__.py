@@ -15,6 +15,8 @@ from symfd.errors import (
     ModelError,
     SingularityError,
     SymfdError,
+    TrimError,
+    TrimSpecError,
 )
 from symfd.frames import Frame, FrameTree, Rotation, standard_frames, transform
 
@@ -32,6 +34,8 @@ __all__ = [
     "Rotation",
     "SingularityError",
     "SymfdError",
+    "TrimError",
+    "TrimSpecError",
     "standard_frames",
     "transform",
 ]

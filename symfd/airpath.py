@@ -79,3 +79,21 @@ def aerodynamic_angles(phi: bk.Scalar, theta: bk.Scalar, psi: bk.Scalar, chi_a: 
 def degrees(x: Any) -> Any:
     """Radians to degrees, for display at the edges."""
     return x * (180.0 / math.pi)
+
+
+def true_airspeed_from_calibrated(cas: float, atmosphere: Any, altitude: float) -> float:
+    """True airspeed [m/s] for a calibrated airspeed [m/s] at ``altitude`` [m] (subsonic).
+
+    Compressible pitot relations with the US Standard Atmosphere's sea-level
+    p0 and a0 (101325 Pa, 340.294 m/s): ``qc = p0 ((1 + 0.2 (CAS/a0)^2)^3.5 - 1)``,
+    then ``M = sqrt(5 ((qc/p + 1)^(2/7) - 1))`` and ``TAS = M a`` with the
+    pressure p and speed of sound a of ``atmosphere`` at ``altitude``.
+    """
+    from symfd.atmosphere import StandardAtmosphere1976
+
+    sea_level = StandardAtmosphere1976().properties(0.0)
+    p0, a0 = float(sea_level.pressure), float(sea_level.speed_of_sound)
+    state = atmosphere.properties(altitude)
+    qc = p0 * ((1.0 + 0.2 * (cas / a0) ** 2) ** 3.5 - 1.0)
+    mach = math.sqrt(5.0 * ((qc / float(state.pressure) + 1.0) ** (2.0 / 7.0) - 1.0))
+    return mach * float(state.speed_of_sound)

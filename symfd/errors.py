@@ -39,3 +39,15 @@ class AircraftError(SymfdError, ValueError):
 
 class ModelError(SymfdError, ValueError):
     """Unknown state, input, output or parameter name, or a vector of the wrong size."""
+
+
+class TrimSpecError(SymfdError, ValueError):
+    """A trim request that is not well posed (bad option, wrong count of conditions)."""
+
+
+class TrimError(SymfdError, RuntimeError):
+    """A trim that did not converge; ``result`` holds the best point found."""
+
+    def __init__(self, message: str, result: object = None) -> None:
+        super().__init__(message)
+        self.result = result

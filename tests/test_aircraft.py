@@ -255,6 +255,35 @@ BAD_FILES = {
         r"controls\[1\]\.name.*unique.*'elevator'",
     ),
     "invalid TOML": (VALID + "\n[mass\n", r"invalid TOML"),
+    "limits min > max": (
+        VALID + '\n[limits]\nalpha = ["15 deg", "-5 deg"]\n',
+        r"limits\.alpha.*min < max.*'15 deg', '-5 deg'",
+    ),
+    "limits min = max": (
+        VALID + "\n[limits]\nmach = [0.5, 0.5]\n", r"limits\.mach.*min < max"
+    ),
+    "unknown limit key": (
+        VALID + '\n[limits]\nalpha_max = "15 deg"\n',
+        r"limits\.alpha_max.*unknown key.*'alpha'.*'load_factor'",
+    ),
+    "limit in wrong unit": (
+        VALID + '\n[limits]\nairspeed = ["40 deg", "300 deg"]\n',
+        r"limits\.airspeed.*expected a speed.*unit 'deg'",
+    ),
+    "angle limit as bare numbers": (
+        VALID + "\n[limits]\nbeta = [-0.3, 0.3]\n", r"limits\.beta.*bare number"
+    ),
+    "limit not a pair": (
+        VALID + '\n[limits]\nbeta = ["-20 deg", "0 deg", "20 deg"]\n',
+        r"limits\.beta.*2 entries",
+    ),
+    "limit not an array": (
+        VALID + '\n[limits]\nalpha = "15 deg"\n', r"limits\.alpha.*expected an array"
+    ),
+    "negative minimum airspeed": (
+        VALID + '\n[limits]\nairspeed = ["-10 m/s", "300 m/s"]\n',
+        r"limits\.airspeed.*min >= 0",
+    ),
 }
 
 
@@ -291,6 +320,51 @@ def test_builtin_aircraft_listing():
     assert "bizjet" in names and "linear_example" in names
     for name in names:
         assert load_aircraft(name).name == name
+
+
+def test_limits_are_parsed_to_si(tmp_path):
+    text = VALID + (
+        "\n[limits]\n"
+        'alpha = ["-5 deg", "15 deg"]\n'
+        'beta = ["-0.3 rad", "20 deg"]\n'
+        'airspeed = ["80 kt", "300 km/h"]\n'
+        "mach = [0, 0.6]\n"
+        'load_factor = ["-1 -", 3.5]\n'
+    )
+    ac = load_aircraft(write(tmp_path, text))
+    assert set(ac.limits) == {"alpha", "beta", "airspeed", "mach", "load_factor"}
+    assert ac.limits["alpha"] == pytest.approx(
+        (math.radians(-5), math.radians(15)), rel=1e-15
+    )
+    assert ac.limits["beta"] == pytest.approx((-0.3, math.radians(20)), rel=1e-15)
+    assert ac.limits["airspeed"] == pytest.approx((80 * 1852 / 3600, 300 / 3.6), rel=1e-15)
+    assert ac.limits["mach"] == (0.0, 0.6)
+    assert ac.limits["load_factor"] == (-1.0, 3.5)
+    assert all(type(v) is float for pair in ac.limits.values() for v in pair)
+
+
+def test_limits_are_optional_and_partial(tmp_path):
+    assert dict(load_aircraft(write(tmp_path, VALID)).limits) == {}
+    text = VALID + '\n[limits]\nairspeed = ["100 ft/s", "300 ft/s"]\n'
+    ac = load_aircraft(write(tmp_path, text, "partial.toml"))
+    assert dict(ac.limits) == {"airspeed": pytest.approx((100 * FT, 300 * FT), rel=1e-15)}
+
+
+def test_bizjet_limits():
+    limits = load_aircraft("bizjet").limits
+    assert set(limits) == {"alpha", "beta", "mach", "load_factor"}
+    assert limits["alpha"] == pytest.approx((math.radians(-5), math.radians(15)), rel=1e-15)
+    assert limits["beta"] == pytest.approx((math.radians(-20), math.radians(20)), rel=1e-15)
+    assert limits["mach"] == (0.0, 0.85)
+    assert limits["load_factor"] == (-1.0, 3.5)
+
+
+def test_linear_example_limits_are_plausible_and_in_si():
+    limits = load_aircraft("linear_example").limits
+    assert limits["airspeed"] == pytest.approx((45 * 1852 / 3600, 160 * 1852 / 3600), rel=1e-15)
+    lo, hi = limits["alpha"]
+    assert lo < 0 < hi < math.radians(20)
+    assert limits["load_factor"][1] == pytest.approx(3.8)
 
 
 def test_linear_example_is_converted_to_si():
@@ -399,6 +473,25 @@ def test_programmatic_validation():
         Geometry(S=1.0, b=1.0, cbar=0.0)
     # the triangle inequality holds with equality for a flat plate: accepted
     _aircraft(inertia=np.diag([1.0, 2.0, 3.0]))
+
+
+def test_programmatic_limits():
+    assert dict(_aircraft().limits) == {}
+    ac = _aircraft(limits={"alpha": (-0.1, 0.25), "mach": [0, 0.8]})
+    assert dict(ac.limits) == {"alpha": (-0.1, 0.25), "mach": (0.0, 0.8)}
+    with pytest.raises(TypeError):
+        ac.limits["beta"] = (-0.3, 0.3)  # read-only
+    with pytest.raises(AircraftError, match=r"<memory>: aircraft 'test': limits\.alpha.*"
+                       r"min < max.*0\.3 rad.*-0\.1 rad"):
+        _aircraft(limits={"alpha": (0.3, -0.1)})
+    with pytest.raises(AircraftError, match=r"limits.*unknown 'alpha_max'"):
+        _aircraft(limits={"alpha_max": (0.0, 0.3)})
+    with pytest.raises(AircraftError, match=r"limits\.beta.*\(min, max\)"):
+        _aircraft(limits={"beta": (0.1,)})
+    with pytest.raises(AircraftError, match=r"limits\.airspeed.*finite"):
+        _aircraft(limits={"airspeed": (40.0, math.inf)})
+    with pytest.raises(AircraftError, match=r"limits\.mach.*min >= 0"):
+        _aircraft(limits={"mach": (-0.1, 0.8)})
 
 
 # --- linear stability-derivative model -----------------------------------------------------

@@ -27,6 +27,7 @@ __all__ = [
     "Aircraft",
     "Control",
     "Geometry",
+    "LIMIT_QUANTITIES",
     "PropulsionModel",
     "Setting",
     "builtin_aircraft",
@@ -39,6 +40,26 @@ CONTROL_UNITS = ("rad", "-")
 """Units a control may have: an angle [rad] or a fraction/setting [-]."""
 
 _INERTIA_RTOL = 1e-9
+
+LIMIT_QUANTITIES: Mapping[str, str] = MappingProxyType(
+    {
+        "alpha": "angle",
+        "beta": "angle",
+        "airspeed": "speed",
+        "mach": "dimensionless",
+        "load_factor": "dimensionless",
+    }
+)
+"""Model outputs that :attr:`Aircraft.limits` may bound: name -> dimension.
+
+The names are those of the outputs of the equations of motion (angle of attack
+and sideslip [rad], true airspeed [m/s], Mach number [-], load factor [-]).
+"""
+
+_NON_NEGATIVE_LIMITS = ("airspeed", "mach")
+"""Limited quantities that are non-negative by definition."""
+
+_SI_UNITS = {"angle": "rad", "speed": "m/s", "dimensionless": "-"}
 
 
 class PropulsionModel(Protocol):
@@ -246,6 +267,11 @@ class Aircraft:
         default; the other controls are held at the values the caller gives
     source : file the aircraft was read from (``"<memory>"`` if built in code)
     description : free text
+    limits : flight-envelope limits, output name (a key of
+        :data:`LIMIT_QUANTITIES`) -> ``(min, max)`` in SI units [rad, m/s or -],
+        ``min < max``: the range of each model output within which the aircraft
+        model is valid (bounds for trim, stop events for simulation); empty if
+        none are given. Read-only.
     """
 
     name: str
@@ -259,6 +285,7 @@ class Aircraft:
     trim_effectors: tuple[str, ...] = ()
     source: str = "<memory>"
     description: str = ""
+    limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "controls", tuple(self.controls))
@@ -269,6 +296,7 @@ class Aircraft:
         inertia.setflags(write=False)
         object.__setattr__(self, "inertia", inertia)
         self._check_names()
+        object.__setattr__(self, "limits", MappingProxyType(self._checked_limits()))
 
     def _fail(self, message: str) -> None:
         raise AircraftError(f"{self.source}: aircraft {self.name!r}: {message}")
@@ -297,6 +325,37 @@ class Aircraft:
                 f"propulsion throttle: expected one of the controls "
                 f"{list(self.control_names)}, got {throttle!r}"
             )
+
+    def _checked_limits(self) -> dict[str, tuple[float, float]]:
+        """The limits as ``name -> (min, max)`` floats, after checking them."""
+        if not isinstance(self.limits, Mapping):
+            self._fail(f"limits: expected a mapping name -> (min, max), got {self.limits!r}")
+        checked = {}
+        for name, bounds in self.limits.items():
+            if name not in LIMIT_QUANTITIES:
+                self._fail(
+                    f"limits: expected names among {list(LIMIT_QUANTITIES)}, "
+                    f"got unknown {name!r}"
+                )
+            checked[name] = self._checked_bounds(name, bounds)
+        return checked
+
+    def _checked_bounds(self, name: str, bounds: Any) -> tuple[float, float]:
+        unit = _SI_UNITS[LIMIT_QUANTITIES[name]]
+        try:
+            lo, hi = (float(v) for v in bounds)
+        except (TypeError, ValueError):
+            self._fail(f"limits.{name}: expected (min, max) numbers [{unit}], got {bounds!r}")
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            self._fail(f"limits.{name}: expected finite numbers, got [{lo!r}, {hi!r}] {unit}")
+        if not lo < hi:
+            self._fail(
+                f"limits.{name}: expected min < max, got min = {lo!r} {unit} and "
+                f"max = {hi!r} {unit}"
+            )
+        if name in _NON_NEGATIVE_LIMITS and lo < 0:
+            self._fail(f"limits.{name}: expected min >= 0, got {lo!r} {unit}")
+        return lo, hi
 
     # --- names and indices -------------------------------------------------------------------
 

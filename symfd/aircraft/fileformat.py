@@ -37,6 +37,12 @@ what was expected.
     trusted files.
 ``[trim]`` (optional)
     ``effectors``: names of the controls a longitudinal trim adjusts by default.
+``[limits]`` (optional)
+    Flight-envelope limits: ``[min, max]`` ranges of model outputs within which
+    the aircraft model is valid (trim bounds, simulation stop events), min < max:
+    ``alpha``, ``beta`` (angles), ``airspeed`` (speeds, min >= 0), ``mach``,
+    ``load_factor`` (numbers; mach min >= 0). See
+    :data:`symfd.aircraft.LIMIT_QUANTITIES`.
 """
 
 from __future__ import annotations
@@ -54,6 +60,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from symfd.aircraft import (
+    LIMIT_QUANTITIES,
     Aircraft,
     Control,
     Geometry,
@@ -63,6 +70,7 @@ from symfd.aircraft import (
 )
 from symfd.aircraft.linear_aero import LinearAero
 from symfd.aircraft.propulsion import ThrottleThrust
+from symfd.aircraft.units import DIMENSIONS as DIMENSION_SI_UNITS
 from symfd.aircraft.units import parse_any_quantity, parse_quantity
 from symfd.errors import AircraftError
 
@@ -78,6 +86,7 @@ __all__ = [
 
 SECTIONS: tuple[str, ...] = (
     "aircraft", "mass", "geometry", "controls", "settings", "propulsion", "aero", "trim",
+    "limits",
 )
 """Top-level sections of an aircraft file."""
 
@@ -403,6 +412,25 @@ def _read_trim(r: _Reader, data: Any, controls: Sequence[Control]) -> tuple[str,
     return tuple(effectors)
 
 
+def _read_limit(r: _Reader, value: Any, name: str) -> tuple[float, float]:
+    field = f"limits.{name}"
+    dimension = LIMIT_QUANTITIES[name]
+    bounds = r.array(value, field, length=2)
+    lo, hi = (r.quantity(v, field, dimension) for v in bounds)
+    unit = DIMENSION_SI_UNITS[dimension]
+    if not lo < hi:
+        r.fail(
+            field,
+            f"expected [min, max] with min < max, got {bounds!r} (= [{lo!r}, {hi!r}] {unit})",
+        )
+    return lo, hi
+
+
+def _read_limits(r: _Reader, data: Any) -> dict[str, tuple[float, float]]:
+    t = r.table(data, "limits", optional=tuple(LIMIT_QUANTITIES))
+    return {name: _read_limit(r, value, name) for name, value in t.items()}
+
+
 # --- entry points ----------------------------------------------------------------------------
 
 
@@ -420,7 +448,12 @@ def parse_aircraft(data: Mapping[str, Any], source: str = "<memory>") -> Aircraf
         Any problem with the content (see the module docstring).
     """
     r = _Reader(source)
-    r.table(data, "", required=_REQUIRED_SECTIONS, optional=("settings", "propulsion", "trim"))
+    r.table(
+        data,
+        "",
+        required=_REQUIRED_SECTIONS,
+        optional=("settings", "propulsion", "trim", "limits"),
+    )
     name, description = _read_header(r, data["aircraft"])
     mass, inertia = _read_mass(r, data["mass"])
     geometry = _read_geometry(r, data["geometry"])
@@ -431,6 +464,7 @@ def parse_aircraft(data: Mapping[str, Any], source: str = "<memory>") -> Aircraf
     )
     aero = _read_aero(r, data["aero"], geometry, controls, settings)
     trim = _read_trim(r, data.get("trim", {}), controls)
+    limits = _read_limits(r, data.get("limits", {}))
     return Aircraft(
         name=name,
         mass=mass,
@@ -443,6 +477,7 @@ def parse_aircraft(data: Mapping[str, Any], source: str = "<memory>") -> Aircraf
         trim_effectors=trim,
         source=source,
         description=description,
+        limits=limits,
     )
 
 

@@ -1,0 +1,43 @@
+"""Trim with exact derivatives: one NLP per model and manoeuvre structure.
+
+>>> from symfd.aircraft import load_aircraft
+>>> from symfd.eom import flat_earth_model
+>>> from symfd.trim import trim
+>>> result = trim(flat_earth_model(load_aircraft("bizjet")), altitude=3050, airspeed=102)
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from symfd.trim.problem import SOLVERS, TrimProblem
+from symfd.trim.result import TrimResult
+from symfd.trim.spec import MANEUVERS, OutputConstraint, Structure, TrimSpec, structure
+
+__all__ = ["MANEUVERS", "SOLVERS", "OutputConstraint", "Structure", "TrimProblem",
+           "TrimResult", "TrimSpec", "problem_for", "structure", "trim"]
+
+
+def problem_for(model: Any, spec: TrimSpec) -> TrimProblem:
+    """The compiled trim problem for ``spec``'s structure, built once per model."""
+    cache = model.__dict__.setdefault("_trim_problems", {})
+    key = structure(model, spec)
+    if key not in cache:
+        cache[key] = TrimProblem(model, spec)
+    return cache[key]
+
+
+def trim(model: Any, spec: TrimSpec | None = None, *, solver: str = "ipopt", guess: Any = None,
+         p: Any = None, raise_on_failure: bool = True, **conditions: Any) -> TrimResult:
+    """Trim ``model`` for ``spec`` (or a TrimSpec built from ``conditions``).
+
+    Raises :class:`~symfd.errors.TrimError` naming the violated and active
+    constraints if no trim is found (``raise_on_failure=False`` returns the
+    best point with ``success=False``).
+    """
+    if spec is None:
+        spec = TrimSpec(**conditions)
+    elif conditions:
+        spec = spec.with_condition(**conditions)
+    return problem_for(model, spec).solve(spec, guess=guess, solver=solver, p_model=p,
+                                          raise_on_failure=raise_on_failure)

@@ -1,0 +1,419 @@
+"""The trim NLP: compiled once per model and structure, solved for many conditions.
+
+Decision variables are the free states and inputs (scaled by unit); the held
+variables, the equation targets and the model parameters are NLP parameters.
+Equations are scaled to dimensionless form so that the solver tolerance means
+the same everywhere (accelerations by g0, speeds by 100 m/s, angles and
+angular rates as they are). Derivatives are exact (CasADi AD).
+
+Solvers:
+
+- ``ipopt``: the robust default (``casadi.nlpsol('ipopt')``, exact Hessian);
+- ``newton``: CasADi's Newton rootfinder on square problems (fast path);
+- ``sqp``: CasADi's ``sqpmethod`` with ``qrqp`` (fast path, any shape);
+- ``auto``: the fast path first, Ipopt if it fails or leaves the bounds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import casadi as ca
+import numpy as np
+
+from symfd.airpath import true_airspeed_from_calibrated
+from symfd.attitude import euler_rates_from_body_rates
+from symfd.eom.loads import STANDARD_GRAVITY
+from symfd.errors import TrimError, TrimSpecError
+from symfd.trim.result import TrimResult
+from symfd.trim.spec import Structure, TrimSpec, structure, variable_names
+
+SOLVERS = ("ipopt", "newton", "sqp", "auto")
+RESIDUAL_TOL = 1e-10
+"""Largest scaled equation residual accepted as trimmed."""
+BOUND_TOL = 1e-9
+ACTIVE_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Equation:
+    """One named trim equation: ``expr - target = 0``, scaled by ``scale``."""
+
+    name: str
+    expr: Any
+    target: str
+    scale: float
+    unit: str
+
+
+def _unit_scale(unit: str) -> float:
+    return {"m/s": 100.0, "m": 1000.0}.get(unit, 1.0)
+
+
+def _rate_unit(unit: str) -> str:
+    """Unit of a time derivative: m/s -> m/s^2, rad/s -> rad/s^2, m -> m/s."""
+    return unit[:-2] + "/s^2" if unit.endswith("/s") else f"{unit}/s"
+
+
+def _rate_scale(unit: str) -> float:
+    """Scale of a state derivative from the state's unit (accelerations by g0)."""
+    return {"m/s": STANDARD_GRAVITY, "m": 100.0}.get(unit, 1.0)
+
+
+class TrimProblem:
+    """A trim NLP for ``model`` with the structure of ``spec`` (see module docstring).
+
+    Build it once and call :meth:`solve` with specs of the same structure and
+    any condition; ``TrimProblem.builds`` counts constructions.
+    """
+
+    builds: ClassVar[int] = 0
+
+    def __init__(self, model: Any, spec: TrimSpec) -> None:
+        TrimProblem.builds += 1
+        self.model = model
+        self.structure: Structure = structure(model, spec)
+        st = self.structure
+        if len(st.free) < len(st.equations):
+            raise TrimSpecError(
+                f"over-determined trim: {len(st.equations)} equations "
+                f"({', '.join(st.equations)}) for {len(st.free)} unknowns "
+                f"({', '.join(st.free)}); free a variable (free=[...]) or drop a condition "
+                "(e.g. free=['gamma'])")
+        self.spec_template = spec
+        self._build()
+
+    # ------------------------------------------------------------------ build
+    def _build(self) -> None:
+        model, st = self.model, self.structure
+        names = variable_names(model)
+        self.units = {v.name: v.unit for v in (*model.states, *model.inputs)}
+        self.var_scale = np.array([_unit_scale(self.units[n]) for n in st.free])
+        zs = ca.SX.sym("z", len(st.free))
+        fixed = ca.SX.sym("held", len(st.fixed))
+        pm = ca.SX.sym("p", model.np)
+        by_name: dict[str, Any] = {}
+        for i, n in enumerate(st.free):
+            by_name[n] = zs[i] * self.var_scale[i]
+        for i, n in enumerate(st.fixed):
+            by_name[n] = fixed[i]
+        x = ca.vertcat(*[by_name[n] for n in model.states.names])
+        u = ca.vertcat(*[by_name[n] for n in model.inputs.names])
+        xdot = model.f(x, u, pm)
+        y = model.h(x, u, pm)
+        self._x_fun = ca.Function("trim_state", [zs, fixed], [x, u], ["z", "held"], ["x", "u"])
+        ctx = _Context(model, x, u, xdot, y)
+        self.equations = [ctx.equation(n) for n in st.equations]
+        targets = ca.SX.sym("target", len(self.equations))
+        g_eq = ca.vertcat(*[(e.expr - targets[i]) / e.scale
+                            for i, e in enumerate(self.equations)])
+        self.inequalities = [*st.inequalities, *ctx.limit_constraints()]
+        g_in = ca.vertcat(*[y[model.outputs.index(c.output)] for c in self.inequalities])
+        self.params = ca.vertcat(fixed, targets, pm)
+        self.n_eq = len(self.equations)
+        objective = ctx.objective(self.spec_template, st, by_name)
+        self.nlp = {"x": zs, "p": self.params, "f": objective, "g": ca.vertcat(g_eq, g_in)}
+        self._g_eq = ca.Function("trim_equations", [zs, self.params], [g_eq], ["z", "p"],
+                                 ["g"])
+        self._g_all = ca.Function("trim_constraints", [zs, self.params], [self.nlp["g"]],
+                                  ["z", "p"], ["g"])
+        self._xdot = ca.Function("trim_xdot", [zs, self.params], [xdot, y], ["z", "p"],
+                                 ["xdot", "y"])
+        self.lbx, self.ubx = self._variable_bounds()
+        self.lbg = np.concatenate([np.zeros(self.n_eq), [c.lower for c in self.inequalities]])
+        self.ubg = np.concatenate([np.zeros(self.n_eq), [c.upper for c in self.inequalities]])
+        self._solvers: dict[str, Any] = {}
+        self._names = names
+
+    def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        aircraft = self.model.meta["aircraft"]
+        lo, hi = [], []
+        for n in self.structure.free:
+            if n in aircraft.control_names:
+                c = aircraft.control(n)
+                a, b = c.min, c.max
+            elif n == "theta":
+                a, b = -math.pi / 2 + 1e-3, math.pi / 2 - 1e-3
+            elif n in ("phi", "psi"):
+                a, b = -math.pi, math.pi
+            elif self.units[n] == "-":  # quaternion and DCM entries
+                a, b = -1.0 - 1e-9, 1.0 + 1e-9
+            else:
+                a, b = -math.inf, math.inf
+            scale = _unit_scale(self.units[n])
+            lo.append(a / scale)
+            hi.append(b / scale)
+        return np.array(lo), np.array(hi)
+
+    def _solver(self, kind: str) -> Any:
+        if kind in self._solvers:
+            return self._solvers[kind]
+        name = f"{self.model.name}_trim_{kind}"
+        if kind == "ipopt":
+            solver = ca.nlpsol(name, "ipopt", self.nlp, {
+                "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-10, "ipopt.max_iter": 300,
+                "ipopt.bound_relax_factor": 0.0})
+        elif kind == "newton":
+            if not self.structure.square:
+                raise TrimSpecError(f"the Newton solver needs a square problem; this one has "
+                                    f"{len(self.structure.free)} unknowns for {self.n_eq} "
+                                    "equations (use ipopt or sqp)")
+            solver = ca.rootfinder(name, "newton", self._g_eq, {
+                "abstol": 1e-13, "max_iter": 30, "error_on_fail": False})
+        elif kind == "sqp":
+            solver = ca.nlpsol(name, "sqpmethod", self.nlp, {
+                "qpsol": "qrqp", "print_time": False, "print_header": False,
+                "print_iteration": False, "print_status": False, "max_iter": 50,
+                "tol_pr": 1e-12, "tol_du": 1e-10, "error_on_fail": False,
+                "qpsol_options": {"print_iter": False, "print_header": False,
+                                  "error_on_fail": False}})
+        else:
+            raise TrimSpecError(f"unknown trim solver {kind!r}: expected one of "
+                                f"{', '.join(SOLVERS)}")
+        self._solvers[kind] = solver
+        return solver
+
+    # ----------------------------------------------------------------- values
+    def parameter_vector(self, spec: TrimSpec, p_model: Any = None) -> np.ndarray:
+        """NLP parameters for ``spec``: held values, equation targets, model parameters."""
+        if structure(self.model, spec) != self.structure:
+            raise TrimSpecError("this spec has a different structure from the compiled trim "
+                                "problem; build a new TrimProblem for it")
+        pm = self.model.default_parameters if p_model is None else np.asarray(p_model, float)
+        held = [self._held_value(n, spec, pm) for n in self.structure.fixed]
+        targets = [self._target_value(e.target, spec) for e in self.equations]
+        return np.concatenate([held, targets, pm])
+
+    def true_airspeed(self, spec: TrimSpec) -> float:
+        """The true airspeed [m/s] of the spec's speed condition."""
+        atm = self.model.meta["atmosphere"]
+        if spec.airspeed is not None:
+            return float(spec.airspeed)
+        if spec.mach is not None:
+            return float(spec.mach * atm.properties(spec.altitude).speed_of_sound)
+        return true_airspeed_from_calibrated(spec.cas, atm, spec.altitude)
+
+    def _held_value(self, name: str, spec: TrimSpec, pm: np.ndarray) -> float:
+        if name in spec.fix:
+            return float(spec.fix[name])
+        pars = dict(zip(self.model.parameters.names, pm, strict=True))
+        values = {"x": 0.0, "y": 0.0, "z": -spec.altitude, "psi": spec.heading,
+                  "phi": spec.bank or 0.0, "p": spec.roll_rate or 0.0,
+                  "q": spec.pitch_rate or 0.0, "r": 0.0, "delta": spec.latitude,
+                  "tau": spec.longitude, "R": pars.get("R_earth", 0.0) + spec.altitude}
+        return float(values.get(name, 0.0))
+
+    def _target_value(self, target: str, spec: TrimSpec) -> float:
+        if target.startswith("constraint:"):
+            out = target.split(":", 1)[1]
+            return next(c.lower for c in spec.constraints if c.output == out)
+        values = {"zero": 0.0, "airspeed": self.true_airspeed(spec), "mach": spec.mach or 0.0,
+                  "gamma": spec.gamma, "turn_rate": spec.turn_rate or 0.0,
+                  "beta": spec.sideslip or 0.0, "load_factor": spec.load_factor or 0.0,
+                  "bank": spec.bank or 0.0, "heading": spec.heading}
+        return float(values[target])
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, spec: TrimSpec, guess: Any = None, solver: str = "ipopt",
+              p_model: Any = None, raise_on_failure: bool = True) -> TrimResult:
+        """Trim for ``spec``.
+
+        Parameters
+        ----------
+        spec : the condition (same structure as the compiled one)
+        guess : a TrimResult to warm-start from, a name -> value map, or None
+            for the physical estimate
+        solver : 'ipopt', 'newton', 'sqp' or 'auto'
+        p_model : model parameter vector (default: the model's defaults)
+        raise_on_failure : raise :class:`TrimError` (default) or return the
+            result with ``success=False``
+        """
+        if solver not in SOLVERS:
+            raise TrimSpecError(f"unknown trim solver {solver!r}: expected one of "
+                                f"{', '.join(SOLVERS)}")
+        params = self.parameter_vector(spec, p_model)
+        z0 = self._guess_vector(spec, guess, params)
+        if solver == "auto":
+            fast = "newton" if self.structure.square else "sqp"
+            result = self._run(fast, spec, z0, params)
+            if not result.success:
+                result = self._run("ipopt", spec, z0, params)
+        else:
+            result = self._run(solver, spec, z0, params)
+        if not result.success and raise_on_failure:
+            raise TrimError(self._failure_message(spec, result), result)
+        return result
+
+    def _guess_vector(self, spec: TrimSpec, guess: Any, params: np.ndarray) -> np.ndarray:
+        from symfd.trim.guess import physical_guess
+
+        if guess is None:
+            values = physical_guess(self, spec, params)
+        elif hasattr(guess, "states"):
+            values = {**guess.states, **guess.inputs}
+        else:
+            values = dict(physical_guess(self, spec, params), **guess)
+        z = np.array([values[n] for n in self.structure.free], dtype=float)
+        return z / self.var_scale
+
+    def _run(self, kind: str, spec: TrimSpec, z0: np.ndarray, params: np.ndarray
+             ) -> TrimResult:
+        solver = self._solver(kind)
+        start = time.perf_counter()
+        if kind == "newton":
+            z = np.array(solver(z0, params)).ravel()
+            stats = solver.stats()
+            status = stats.get("return_status", "unknown")
+            ok = bool(stats.get("success", False))
+        else:
+            sol = solver(x0=z0, p=params, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                         ubg=self.ubg)
+            z = np.array(sol["x"]).ravel()
+            stats = solver.stats()
+            status = stats.get("return_status", "unknown")
+            ok = bool(stats.get("success", False))
+        elapsed = time.perf_counter() - start
+        return self._result(kind, spec, z, params, ok, status,
+                            int(stats.get("iter_count", -1)), elapsed)
+
+    def _result(self, kind: str, spec: TrimSpec, z: np.ndarray, params: np.ndarray,
+                solver_ok: bool, status: str, iterations: int, elapsed: float) -> TrimResult:
+        model = self.model
+        n_fixed = len(self.structure.fixed)
+        x, u = (np.array(v).ravel() for v in self._x_fun(z, params[:n_fixed]))
+        pm = params[n_fixed + self.n_eq:]
+        xdot, y = (np.array(v).ravel() for v in self._xdot(z, params))
+        g = np.array(self._g_all(z, params)).ravel()
+        residuals = {e.name: float(g[i] * e.scale) for i, e in enumerate(self.equations)}
+        messages = []
+        if not solver_ok:
+            messages.append(f"{kind} returned {status}")
+        bad_eq = [(e, g[i]) for i, e in enumerate(self.equations)
+                  if not abs(g[i]) <= RESIDUAL_TOL]
+        for e, gi in bad_eq:
+            messages.append(f"{e.name} residual {gi * e.scale:.4g} {e.unit}")
+        active = []
+        zs_phys = z * self.var_scale
+        for i, n in enumerate(self.structure.free):
+            lo, hi = self.lbx[i] * self.var_scale[i], self.ubx[i] * self.var_scale[i]
+            span = max(1.0, abs(lo) if math.isfinite(lo) else 1.0)
+            if zs_phys[i] < lo - BOUND_TOL * span or zs_phys[i] > hi + BOUND_TOL * span:
+                messages.append(f"{n} = {zs_phys[i]:.6g} outside [{lo:.6g}, {hi:.6g}]")
+            elif zs_phys[i] <= lo + ACTIVE_TOL * span or zs_phys[i] >= hi - ACTIVE_TOL * span:
+                active.append(f"{n} = {zs_phys[i]:.6g} at its limit "
+                              f"[{lo:.6g}, {hi:.6g}]")
+        for j, c in enumerate(self.inequalities):
+            val = g[self.n_eq + j]
+            if val < c.lower - BOUND_TOL or val > c.upper + BOUND_TOL:
+                messages.append(f"{c.output} = {val:.6g} outside [{c.lower:.6g}, {c.upper:.6g}]")
+            elif val <= c.lower + ACTIVE_TOL or val >= c.upper - ACTIVE_TOL:
+                active.append(f"{c.output} = {val:.6g} at its limit "
+                              f"[{c.lower:.6g}, {c.upper:.6g}]")
+        success = solver_ok and not bad_eq and not any("outside" in m for m in messages)
+        return TrimResult(
+            model=model, spec=spec, x=x, u=u, p=pm,
+            states=dict(zip(model.states.names, map(float, x), strict=True)),
+            inputs=dict(zip(model.inputs.names, map(float, u), strict=True)),
+            outputs=dict(zip(model.outputs.names, map(float, y), strict=True)),
+            residuals=residuals,
+            state_derivatives=dict(zip(model.states.names, map(float, xdot), strict=True)),
+            success=success, solver=kind, status=status, iterations=iterations,
+            time_s=elapsed, active=active, messages=messages)
+
+    def _failure_message(self, spec: TrimSpec, result: TrimResult) -> str:
+        cond = ", ".join(f"{k}={_fmt(v)}" for k, v in result.condition().items())
+        parts = [f"trim of {self.model.name} failed ({cond})"]
+        violated = [m for m in result.messages if not m.endswith(f"returned {result.status}")]
+        if violated:
+            parts.append("not satisfied at the best point: " + "; ".join(violated))
+        if result.active:
+            parts.append("active: " + "; ".join(result.active))
+        parts.append(f"solver {result.solver}: {result.status}")
+        return ". ".join(parts)
+
+
+def _fmt(v: Any) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+class _Context:
+    """Builds equation and constraint expressions from a model's symbols by name."""
+
+    def __init__(self, model: Any, x: Any, u: Any, xdot: Any, y: Any) -> None:
+        self.model, self.x, self.u, self.xdot, self.y = model, x, u, xdot, y
+
+    def state(self, name: str) -> Any:
+        return self.x[self.model.states.index(name)]
+
+    def out(self, name: str) -> Any:
+        return self.y[self.model.outputs.index(name)]
+
+    def euler_rates(self) -> Any:
+        m = self.model
+        if "phi" in m.states and "theta" in m.states:
+            return ca.vertcat(*[self.xdot[m.states.index(n)] for n in ("phi", "theta", "psi")])
+        p, q, r = (self.state(n) for n in ("p", "q", "r"))
+        return euler_rates_from_body_rates(self.out("phi"), self.out("theta"), p, q, r)
+
+    def equation(self, name: str) -> Equation:
+        m = self.model
+        if name.endswith("_dot") and name[:-4] in m.states and name[:-4] not in (
+                "phi", "theta", "psi"):
+            s = name[:-4]
+            unit = m.states[s].unit
+            return Equation(name, self.xdot[m.states.index(s)], "zero", _rate_scale(unit),
+                            _rate_unit(unit))
+        if name in ("phi_dot", "theta_dot", "psi_dot"):
+            k = ("phi_dot", "theta_dot", "psi_dot").index(name)
+            return Equation(name, self.euler_rates()[k],
+                            "turn_rate" if name == "psi_dot" else "zero", 1.0, "rad/s")
+        simple = {"airspeed": ("airspeed", 100.0, "m/s"), "mach": ("mach", 1.0, "-"),
+                  "gamma": ("gamma", 1.0, "rad"), "beta": ("beta", 1.0, "rad"),
+                  "n_y": ("zero", 1.0, "-"), "load_factor": ("load_factor", 1.0, "-"),
+                  "phi": ("bank", 1.0, "rad"), "psi": ("heading", 1.0, "rad")}
+        if name in simple:
+            target, scale, unit = simple[name]
+            return Equation(name, self.out(name), target, scale, unit)
+        if name == "roll_axis":
+            expr = self.state("r") - self.state("p") * ca.tan(self.out("alpha"))
+            return Equation(name, expr, "zero", 1.0, "rad/s")
+        if name == "quat_norm":
+            e = ca.vertcat(*[self.state(f"e{i}") for i in range(4)])
+            return Equation(name, ca.sumsqr(e) - 1.0, "zero", 1.0, "-")
+        if name.startswith("dcm_"):
+            i, j = int(name[4]), int(name[5])
+            h = ca.vertcat(*[self.state(f"h{a + 1}{b + 1}") for a in range(3) for b in range(3)])
+            t = ca.reshape(h, 3, 3).T
+            return Equation(name, (t @ t.T)[i, j] - (1.0 if i == j else 0.0), "zero", 1.0, "-")
+        if name.startswith("constraint:"):
+            out = name.split(":", 1)[1]
+            return Equation(name, self.out(out), name, 1.0, m.outputs[out].unit)
+        raise TrimSpecError(f"unknown trim equation {name!r}")
+
+    def limit_constraints(self) -> list[Any]:
+        from symfd.trim.spec import OutputConstraint
+
+        limits = getattr(self.model.meta.get("aircraft"), "limits", {}) or {}
+        return [OutputConstraint(name, lo, hi) for name, (lo, hi) in limits.items()
+                if name in self.model.outputs]
+
+    def objective(self, spec: TrimSpec, st: Structure, by_name: dict[str, Any]) -> Any:
+        if st.objective == "none":
+            return ca.SX(0)
+        if st.objective == "custom":
+            xd = {n: by_name[n] for n in self.model.states.names}
+            ud = {n: by_name[n] for n in self.model.inputs.names}
+            yd = {n: self.y[i] for i, n in enumerate(self.model.outputs.names)}
+            return ca.SX(spec.objective(xd, ud, yd))
+        aircraft = self.model.meta["aircraft"]
+        total = ca.SX(0)
+        for n in st.free:
+            if n in aircraft.control_names:
+                c = aircraft.control(n)
+                w = spec.effort_weights.get(n, 1.0)
+                total += w * (by_name[n] / (c.max - c.min)) ** 2
+        return total
