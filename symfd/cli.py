@@ -1,20 +1,30 @@
 """The ``symfd`` command line.
 
-Each subcommand is a small function that parses nothing itself: argparse
-builds the options, the function calls the Python API and prints. Errors from
-symfd (bad names, bad values) end the program with exit status 2 and a
-one-line reason, never a traceback.
+Each subcommand is a small function: argparse builds the options, the
+function calls the Python API and prints. Errors from symfd (bad names, bad
+values, failed trims) end the program with exit status 2 and a one-line
+reason, never a traceback. Options take SI units and radians except where the
+option name says degrees (``--gamma DEG``, ``--bank DEG``, ...).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 from symfd import __version__
 from symfd.errors import SymfdError
 
+
+class CliError(SymfdError, ValueError):
+    """A command-line option that cannot be used as given."""
+
+
+# ------------------------------------------------------------------ frames
 
 def cmd_frames(args: argparse.Namespace) -> int:
     """Print the standard frame tree, one transformation matrix and one angular velocity."""
@@ -46,6 +56,254 @@ def cmd_frames(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------ trim options
+
+def _assignment(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number after '=' in {text!r}") from None
+
+
+def add_model_options(p: argparse.ArgumentParser) -> None:
+    """Options that choose the model: aircraft, attitude form, atmosphere override."""
+    p.add_argument("aircraft", help="built-in aircraft name (e.g. bizjet) or a TOML file")
+    p.add_argument("--attitude", choices=("euler", "quaternion", "dcm"), default="euler",
+                   help="attitude states of the 6-DOF model (default: euler)")
+    p.add_argument("--earth", choices=("flat", "rotating"), default="flat",
+                   help="flat non-rotating or rotating spherical Earth (default: flat)")
+    p.add_argument("--density", type=float, metavar="KG_M3",
+                   help="override the air density [kg/m^3] (with --sound-speed)")
+    p.add_argument("--sound-speed", type=float, metavar="M_S",
+                   help="override the speed of sound [m/s]")
+
+
+def add_condition_options(p: argparse.ArgumentParser, speed_required: bool = True) -> None:
+    """The flight condition and manoeuvre options shared by trim, modes and report."""
+    p.add_argument("--altitude", type=float, required=True, metavar="M",
+                   help="geometric altitude [m]")
+    speed = p.add_mutually_exclusive_group(required=speed_required)
+    speed.add_argument("--airspeed", type=float, metavar="M_S", help="true airspeed [m/s]")
+    speed.add_argument("--mach", type=float, metavar="M", help="Mach number")
+    speed.add_argument("--cas", type=float, metavar="M_S", help="calibrated airspeed [m/s]")
+    add_maneuver_options(p)
+
+
+def add_maneuver_options(p: argparse.ArgumentParser) -> None:
+    """Manoeuvre, held and freed variables, solver."""
+    p.add_argument("--maneuver", default="level",
+                   choices=("level", "climb", "turn", "pullup", "roll", "sideslip"))
+    p.add_argument("--gamma", type=float, default=0.0, metavar="DEG",
+                   help="flight-path angle [deg], positive up")
+    turn = p.add_mutually_exclusive_group()
+    turn.add_argument("--turn-rate", type=float, metavar="DEG_S", help="turn rate [deg/s]")
+    turn.add_argument("--bank", type=float, metavar="DEG", help="bank angle [deg]")
+    turn.add_argument("--load-factor", type=float, metavar="N", help="load factor [-]")
+    p.add_argument("--pitch-rate", type=float, metavar="DEG_S", help="pull-up rate [deg/s]")
+    p.add_argument("--roll-rate", type=float, metavar="DEG_S", help="roll rate [deg/s]")
+    p.add_argument("--sideslip", type=float, metavar="DEG", help="sideslip angle [deg]")
+    p.add_argument("--coordination", choices=("side_force", "beta"), default="side_force",
+                   help="turn coordination: zero lateral specific force or zero sideslip")
+    p.add_argument("--fix", type=_assignment, action="append", default=[],
+                   metavar="NAME=VALUE", help="hold a state or input at VALUE (SI units)")
+    p.add_argument("--free", action="append", default=[], metavar="NAME",
+                   help="free a state or input, or drop a condition (e.g. gamma)")
+    p.add_argument("--solver", choices=("ipopt", "auto", "newton", "sqp"), default="ipopt")
+
+
+def build_cli_model(args: argparse.Namespace) -> Any:
+    """The model the options describe."""
+    from symfd.atmosphere import StandardAtmosphere1976, override
+    from symfd.eom import build_model
+
+    if (args.density is None) != (args.sound_speed is None):
+        raise CliError("give --density and --sound-speed together (the atmosphere override "
+                       "needs both)")
+    atmosphere = None
+    if args.density is not None:
+        atmosphere = override(StandardAtmosphere1976(), density=args.density,
+                              speed_of_sound=args.sound_speed)
+    return build_model(args.aircraft, attitude=args.attitude, earth=args.earth,
+                       atmosphere=atmosphere)
+
+
+def _rad(deg: float | None) -> float | None:
+    return None if deg is None else math.radians(deg)
+
+
+def build_spec(args: argparse.Namespace, **override: Any) -> Any:
+    """The TrimSpec the options describe."""
+    from symfd.trim import TrimSpec
+
+    values = dict(
+        altitude=args.altitude, airspeed=args.airspeed, mach=args.mach, cas=args.cas,
+        maneuver=args.maneuver, gamma=math.radians(args.gamma),
+        turn_rate=_rad(args.turn_rate), bank=_rad(args.bank), load_factor=args.load_factor,
+        pitch_rate=_rad(args.pitch_rate), roll_rate=_rad(args.roll_rate),
+        sideslip=_rad(args.sideslip), coordination=args.coordination,
+        fix=dict(args.fix), free=tuple(args.free))
+    values.update(override)
+    if values["maneuver"] == "level" and values["gamma"] != 0.0:
+        values["maneuver"] = "climb"
+    return TrimSpec(**values)
+
+
+def trim_text(result: Any) -> str:
+    """The human table of a trim result."""
+    from symfd.tables import named_values, table
+
+    model = result.model
+    units = {v.name: v.unit for v in (*model.states, *model.inputs, *model.outputs)}
+    cond = result.condition()
+    lines = [f"Trim of {model.name} ({model.description})",
+             "condition: " + ", ".join(f"{k}={v}" for k, v in _display_condition(cond)),
+             "", "states:", named_values(result.states, units),
+             "", "inputs:", named_values(result.inputs, units),
+             "", "outputs:", named_values(result.outputs, units),
+             "", "residuals (trim equations, own units):",
+             table([(k, v) for k, v in result.residuals.items()]),
+             "", f"solver: {result.solver} {result.status}, {result.iterations} iterations, "
+                 f"{result.time_s * 1e3:.2f} ms, max residual {result.max_residual:.2e}"]
+    return "\n".join(lines)
+
+
+def _display_condition(cond: dict[str, Any]) -> list[tuple[str, str]]:
+    from symfd.tables import format_number
+
+    angle = {"gamma", "bank", "sideslip"}
+    rate = {"turn_rate", "pitch_rate", "roll_rate"}
+    out = []
+    for k, v in cond.items():
+        if k in angle:
+            out.append((f"{k}_deg", format_number(math.degrees(v))))
+        elif k in rate:
+            out.append((f"{k}_deg_s", format_number(math.degrees(v))))
+        else:
+            out.append((k, format_number(v) if isinstance(v, float) else str(v)))
+    return out
+
+
+def cmd_trim(args: argparse.Namespace) -> int:
+    """Trim the aircraft at a flight condition and print the trimmed point."""
+    from symfd.trim import trim
+
+    model = build_cli_model(args)
+    result = trim(model, build_spec(args), solver=args.solver)
+    if args.json:
+        print(result.to_json(indent=2))
+    else:
+        print(trim_text(result))
+    return 0
+
+
+# ------------------------------------------------------------------- sweep
+
+def parse_range(text: str) -> list[float]:
+    """``START:STOP:COUNT`` (inclusive, COUNT points) or ``a,b,c``."""
+    import numpy as np
+
+    try:
+        if ":" in text:
+            start, stop, count = text.split(":")
+            n = int(count)
+            if n < 1:
+                raise ValueError
+            return [float(v) for v in np.linspace(float(start), float(stop), n)]
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected START:STOP:COUNT or comma-separated "
+                                         f"values, got {text!r}") from None
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Trim over a grid of conditions and write the table (and a trim-map plot)."""
+    from symfd.trim.sweep import sweep
+
+    model = build_cli_model(args)
+    grid: dict[str, list[float]] = {"altitude": args.altitude}
+    speed = [(n, getattr(args, n)) for n in ("airspeed", "mach") if getattr(args, n)]
+    if len(speed) != 1:
+        raise CliError("give exactly one of --airspeed and --mach ranges")
+    grid[speed[0][0]] = speed[0][1]
+    first = {"altitude": grid["altitude"][0], "airspeed": None, "mach": None, "cas": None}
+    first[speed[0][0]] = speed[0][1][0]
+    base = build_spec(args, **first)
+    table = sweep(model, base, grid, solver="auto", workers=args.workers,
+                  progress=not args.quiet)
+    n_fail = len(table.failures)
+    print(f"{len(table)} trims, {len(table) - n_fail} succeeded, {n_fail} failed")
+    for row in table.failures:
+        print(f"  failed: altitude={row['altitude']:g} m, {speed[0][0]}={row[speed[0][0]]:g}")
+    if args.out:
+        print(f"table: {table.to_csv(args.out)}")
+    if args.plot:
+        from symfd.plotting import plot_trim_map
+
+        plot_trim_map(table, speed[0][0], args.plot)
+        print(f"trim map: {args.plot}")
+    return 0
+
+
+# ---------------------------------------------------------------- simulate
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """Simulate from the straight-and-level trim with perturbed states."""
+    import numpy as np
+
+    from symfd.simulation import simulate
+    from symfd.trim import trim
+
+    model = build_cli_model(args)
+    start = trim(model, build_spec(args), solver="ipopt")
+    x0 = np.array(start.x, dtype=float)
+    for name, value in args.perturb:
+        x0[model.states.index(name)] += value
+    run = simulate(model, x0, start.u, start.p, t_final=args.duration, dt=args.dt,
+                   method=args.method)
+    out = Path(args.out) if args.out else None
+    if out:
+        run.save(out)
+        print(f"wrote {len(run.t)} rows x {len(run.names) + 1} columns to {out}")
+    if args.plots:
+        from symfd.plotting import plot_groups, plot_lateral, plot_longitudinal
+
+        folder = Path(args.plots)
+        folder.mkdir(parents=True, exist_ok=True)
+        plot_groups(run, folder / "groups.png")
+        plot_longitudinal(run, folder / "longitudinal.png")
+        plot_lateral(run, folder / "lateral.png")
+        print(f"plots in {folder}")
+    if run.stop_reason:
+        print(f"stopped at t = {run.t[-1]:.4g} s: {run.stop_reason}")
+    if not out and not args.plots:
+        from symfd.tables import table
+
+        cols = ["airspeed", "alpha", "beta", "theta", "phi", "q", "p", "r", "h"]
+        cols = [c for c in cols if c in run.columns]
+        step = max(1, len(run.t) // 10)
+        rows = [[run.t[i], *[_shown(run, c, i) for c in cols]] for i in range(0, len(run.t),
+                                                                              step)]
+        print(table(rows, header=["t [s]", *[_label(run, c) for c in cols]]))
+    return 0
+
+
+def _shown(run: Any, col: str, i: int) -> float:
+    from symfd.tables import display
+
+    return display(float(run[col][i]), run.units[col])[0]
+
+
+def _label(run: Any, col: str) -> str:
+    from symfd.tables import display
+
+    return f"{col} [{display(0.0, run.units[col])[1]}]"
+
+
+# ------------------------------------------------------------------ parser
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``symfd`` command."""
     parser = argparse.ArgumentParser(prog="symfd", description=__doc__.splitlines()[0])
@@ -61,6 +319,43 @@ def build_parser() -> argparse.ArgumentParser:
     frames.add_argument("--in", dest="expressed_in", default=None,
                         help="frame in which the angular velocity is expressed (default: --to)")
     frames.set_defaults(func=cmd_frames)
+
+    trim_p = sub.add_parser("trim", help="trim at a flight condition",
+                            description=cmd_trim.__doc__)
+    add_model_options(trim_p)
+    add_condition_options(trim_p)
+    trim_p.add_argument("--json", action="store_true", help="print one JSON object")
+    trim_p.set_defaults(func=cmd_trim)
+
+    sweep_p = sub.add_parser("sweep", help="trim over a grid of conditions",
+                             description=cmd_sweep.__doc__)
+    add_model_options(sweep_p)
+    sweep_p.add_argument("--altitude", type=parse_range, required=True,
+                         metavar="START:STOP:COUNT", help="altitudes [m]")
+    sweep_p.add_argument("--airspeed", type=parse_range, metavar="START:STOP:COUNT",
+                         help="true airspeeds [m/s]")
+    sweep_p.add_argument("--mach", type=parse_range, metavar="START:STOP:COUNT",
+                         help="Mach numbers")
+    sweep_p.set_defaults(cas=None)
+    add_maneuver_options(sweep_p)
+    sweep_p.add_argument("--out", metavar="FILE.csv", help="write the table")
+    sweep_p.add_argument("--plot", metavar="FILE.png", help="plot the trim map")
+    sweep_p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    sweep_p.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep_p.set_defaults(func=cmd_sweep)
+
+    sim = sub.add_parser("simulate", help="nonlinear simulation from a trim",
+                         description=cmd_simulate.__doc__)
+    add_model_options(sim)
+    add_condition_options(sim)
+    sim.add_argument("--perturb", type=_assignment, action="append", default=[],
+                     metavar="NAME=VALUE", help="add VALUE (SI) to a state, e.g. q=0.1")
+    sim.add_argument("--duration", type=float, default=20.0, metavar="S")
+    sim.add_argument("--dt", type=float, default=0.05, metavar="S", help="output step")
+    sim.add_argument("--method", choices=("cvodes", "rk4"), default="cvodes")
+    sim.add_argument("--out", metavar="FILE.csv|FILE.npz", help="write the time series")
+    sim.add_argument("--plots", metavar="DIR", help="write the standard plots")
+    sim.set_defaults(func=cmd_simulate)
     return parser
 
 
@@ -71,8 +366,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except SymfdError as err:
-        print(f"symfd {args.command}: error: {err}", file=sys.stderr)
+        print(f"symfd {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+
+
+def _one_line(err: Exception) -> str:
+    return " ".join(str(err).split())
 
 
 if __name__ == "__main__":  # pragma: no cover

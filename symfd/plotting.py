@@ -38,6 +38,8 @@ __all__ = [
     "plot_groups",
     "plot_lateral",
     "plot_longitudinal",
+    "plot_transient",
+    "plot_trim_map",
     "standard_groups",
 ]
 
@@ -356,4 +358,60 @@ def compare(
         _compare_axis(ax, series, name)
     axes[0].legend()
     fig.suptitle(f"comparison of {', '.join(series)}")
+    return _finish(fig, path)
+
+
+def plot_trim_map(table: object, speed: str, path: PathLike | None = None,
+                  columns: Sequence[str] | None = None) -> Figure:
+    """Trim map of a sweep: trimmed values against speed, one line per altitude.
+
+    Parameters
+    ----------
+    table : a :class:`symfd.trim.sweep.SweepTable` over altitude and ``speed``
+    speed : the speed variable of the grid ('airspeed' or 'mach')
+    columns : what to plot (default: alpha, the pitch effectors and throttle present)
+    """
+    rows = list(table.rows)  # type: ignore[attr-defined]
+    units = dict(table.units)  # type: ignore[attr-defined]
+    if columns is None:
+        columns = [c for c in ("alpha", "stabilator", "elevator", "throttle")
+                   if rows and c in rows[0] and any(abs(r[c]) > 0 for r in rows)]
+    fig = _new_figure(len(columns), 1)
+    axes = fig.subplots(len(columns), 1, sharex=True, squeeze=False)[:, 0]
+    altitudes = sorted({r["altitude"] for r in rows})
+    for ax, col in zip(axes, columns, strict=True):
+        unit = units.get(col, "-")
+        scale = np.degrees(1.0) if unit in _DEGREE_UNITS else 1.0
+        for h in altitudes:
+            pts = [r for r in rows if r["altitude"] == h and r["success"]]
+            ax.plot([r[speed] for r in pts], [r[col] * scale for r in pts], marker=".",
+                    label=f"h = {h:g} m")
+        ax.set_ylabel(axis_label(col, display_unit(unit)))
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(axis_label(speed, display_unit(units.get(speed, "-"))))
+    axes[0].legend(fontsize="x-small", ncols=2)
+    axes[0].set_title("trim map (failed points omitted)")
+    return _finish(fig, path)
+
+
+def plot_transient(ts: TimeSeries, path: PathLike | None = None, title: str = "") -> Figure:
+    """FLIGHT-style transient response: longitudinal (left) and lateral (right) panels."""
+    left, right = _present(ts, LONGITUDINAL), _present(ts, LATERAL)
+    rows = max(len(left), len(right))
+    if rows == 0:
+        raise ModelError("none of the longitudinal or lateral columns are in the time series")
+    fig = _new_figure(rows, 2)
+    axes = fig.subplots(rows, 2, sharex=True, squeeze=False)
+    for col, names in enumerate((left, right)):
+        for i in range(rows):
+            ax = axes[i, col]
+            if i < len(names):
+                _plot_time(ax, ts, names[i])
+            else:
+                ax.set_visible(False)
+        axes[0, col].set_title("longitudinal" if col == 0 else "lateral-directional")
+    for ax in axes[:-1].ravel():
+        ax.set_xlabel("")
+    if title:
+        fig.suptitle(title)
     return _finish(fig, path)

@@ -179,3 +179,28 @@ def test_control_history_forms_agree_and_files_round_trip(tmp_path):
         a.save(tmp_path / "run.txt")
     with pytest.raises(ModelError, match=r"sampled controls: expected an array of shape"):
         simulate(model, x0, (times, table[:, :3]), t_final=1.0)
+
+
+def test_flight_examples_symmetry_of_the_transient_responses(tmp_path):
+    """Seed 000: for a symmetric aircraft, longitudinal perturbations do not induce
+    lateral-directional motions; lateral-directional perturbations do induce longitudinal
+    ones."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "examples" / "transient_responses.py"
+    spec = importlib.util.spec_from_file_location("transient_responses", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    runs = example.responses(duration=10.0, dt=0.2)
+    pitch = runs["pitch_rate"]
+    for col in ("v", "p", "r", "phi", "psi", "beta"):
+        assert np.max(np.abs(pitch[col])) < 1e-12, col
+    assert np.ptp(pitch["theta"]) > 1e-2
+    for name in ("roll_rate", "yaw_rate"):
+        run = runs[name]
+        assert np.ptp(run["theta"]) > 1e-4 and np.ptp(run["airspeed"]) > 1e-3
+    files = example.main(tmp_path, duration=5.0)
+    assert [f.name for f in files] == ["pitch_rate.png", "roll_rate.png", "yaw_rate.png",
+                                       "yaw_rate_crossplot.png"]
+    assert all(f.stat().st_size > 20_000 for f in files)
