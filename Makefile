@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/symfd frames
+	$(BIN)/symfd report bizjet --out out/report
 
 test: $(STAMP)
 	$(BIN)/ruff check .

@@ -206,7 +206,7 @@ def cpu_model() -> str:
 def _version(module: str) -> str:
     try:
         return str(importlib.import_module(module).__version__)
-    except Exception:  # noqa: BLE001 - a missing or odd package is just reported
+    except Exception:  # a missing or odd package is just reported
         return "not installed"
 
 
@@ -223,7 +223,7 @@ def machine_info() -> dict[str, Any]:
         import symfd
 
         symfd_path = str(Path(symfd.__file__).resolve().parent)
-    except Exception:  # noqa: BLE001
+    except Exception:
         pass
     return {
         "cpu": cpu_model(),
@@ -290,7 +290,7 @@ def fmt_value(v: Any) -> str:
     return str(v)
 
 
-def table(results: Sequence[Result], shown_extra: int = 4) -> str:
+def table(results: Sequence[Result], shown_extra: int = 6) -> str:
     """A fixed-width table: name, median per unit, IQR and range, repeats, ratios, notes.
 
     ``extra`` entries whose key starts with ``_`` are kept for the JSON only;

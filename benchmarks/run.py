@@ -82,8 +82,9 @@ def main(argv: list[str] | None = None) -> int:
             heading = common.title(module)
             print(f"== {name}: {heading}", flush=True)
             rows = list(module.run(args.quick))
-        except Exception:  # noqa: BLE001 - report and go on with the other modules
+        except Exception:  # report and go on with the other modules
             failed.append(name)
+            sys.stdout.flush()
             print(f"!! benchmark module {name!r} failed:", file=sys.stderr)
             traceback.print_exc()
             groups[name] = {"title": "", "elapsed_s": time.perf_counter() - t0,
@@ -91,14 +92,15 @@ def main(argv: list[str] | None = None) -> int:
             continue
         for r in rows:
             r.group = name
-        common.resolve_ratios(rows)
         results.extend(rows)
+        common.resolve_ratios(results)  # baselines may be rows of earlier modules
         elapsed = time.perf_counter() - t0
         groups[name] = {"title": heading, "elapsed_s": elapsed}
         print(common.table(rows))
         print(f"   ({name}: {elapsed:.1f} s)\n", flush=True)
 
     total = time.perf_counter() - start
+    common.resolve_ratios(results)  # baselines named across modules, too
     out = args.out or default_out()
     path = common.write_json(out, info, groups, results, total)
     print(f"total {total:.1f} s; results written to {path}")

@@ -10,6 +10,7 @@ option name says degrees (``--gamma DEG``, ``--bank DEG``, ...).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Sequence
@@ -302,6 +303,63 @@ def _label(run: Any, col: str) -> str:
     return f"{col} [{display(0.0, run.units[col])[1]}]"
 
 
+# ------------------------------------------------------------- modes, report
+
+def _reference_spec(args: argparse.Namespace) -> Any:
+    """The TrimSpec of the options, with the aircraft's reference condition as default."""
+    from symfd.aircraft import load_aircraft
+
+    if args.altitude is None or (args.airspeed is None and args.mach is None
+                                 and args.cas is None):
+        ref = load_aircraft(args.aircraft).reference_condition
+        if args.altitude is None:
+            if "altitude" not in ref:
+                raise CliError(f"give --altitude: aircraft {args.aircraft!r} has no reference "
+                               "altitude ([trim] reference_altitude)")
+            args.altitude = ref["altitude"]
+        if args.airspeed is None and args.mach is None and args.cas is None:
+            if "airspeed" not in ref:
+                raise CliError(f"give --airspeed or --mach: aircraft {args.aircraft!r} has no "
+                               "reference airspeed ([trim] reference_airspeed)")
+            args.airspeed = ref["airspeed"]
+    return build_spec(args)
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    """Trim, linearize and classify the eigenmotions; print the mode table."""
+    from symfd.report import analyze, make_figures, mode_text
+
+    model = build_cli_model(args)
+    states = [s.strip() for s in args.states.split(",")] if args.states else None
+    rep = analyze(model, _reference_spec(args), solver=args.solver, states=states)
+    if args.plots:
+        rep.figures = make_figures(rep, Path(args.plots))
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=2))
+    else:
+        print(f"Eigenmotions of {model.name} at "
+              + ", ".join(f"{k}={v}" for k, v in _display_condition(rep.trim.condition())))
+        print(mode_text(rep))
+        print("coupling: " + ", ".join(f"{k}={v:.3g}" for k, v in rep.coupling.items()))
+        for key, path in rep.figures.items():
+            print(f"{key}: {path}")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write the full report (trim, A and B, modes, figures) and print the mode table."""
+    from symfd.report import analyze, mode_text, write_report
+
+    model = build_cli_model(args)
+    rep = analyze(model, _reference_spec(args), solver=args.solver)
+    paths = write_report(rep, args.out, figures=not args.no_figures)
+    print(f"Eigenmotions of {model.name} at "
+          + ", ".join(f"{k}={v}" for k, v in _display_condition(rep.trim.condition())))
+    print(mode_text(rep))
+    print(f"report: {paths['markdown']} and {paths['json']}")
+    return 0
+
+
 # ------------------------------------------------------------------ parser
 
 def build_parser() -> argparse.ArgumentParser:
@@ -356,6 +414,27 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", metavar="FILE.csv|FILE.npz", help="write the time series")
     sim.add_argument("--plots", metavar="DIR", help="write the standard plots")
     sim.set_defaults(func=cmd_simulate)
+
+    for name, func, text in (("modes", cmd_modes, "eigenmotions at a trim point"),
+                             ("report", cmd_report, "trim, linear model, modes and figures")):
+        sp = sub.add_parser(name, help=text, description=func.__doc__)
+        add_model_options(sp)
+        sp.add_argument("--altitude", type=float, metavar="M",
+                        help="geometric altitude [m] (default: the aircraft's reference)")
+        speed = sp.add_mutually_exclusive_group()
+        speed.add_argument("--airspeed", type=float, metavar="M_S", help="true airspeed [m/s]")
+        speed.add_argument("--mach", type=float, metavar="M", help="Mach number")
+        speed.add_argument("--cas", type=float, metavar="M_S", help="calibrated airspeed [m/s]")
+        add_maneuver_options(sp)
+        sp.set_defaults(func=func)
+    modes_p = sub.choices["modes"]
+    modes_p.add_argument("--states", metavar="NAME,...", help="states of the linear model")
+    modes_p.add_argument("--json", action="store_true", help="print one JSON object")
+    modes_p.add_argument("--plots", metavar="DIR", help="write the figures")
+    report_p = sub.choices["report"]
+    report_p.add_argument("--out", default="out/report", metavar="DIR",
+                          help="output folder (default: out/report)")
+    report_p.add_argument("--no-figures", action="store_true", help="skip the figures")
     return parser
 
 
@@ -368,6 +447,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SymfdError as err:
         print(f"symfd {args.command}: error: {_one_line(err)}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into a reader that stopped (e.g. head)
+        sys.stderr.close()
+        return 0
 
 
 def _one_line(err: Exception) -> str:

@@ -38,6 +38,9 @@ __all__ = [
     "plot_groups",
     "plot_lateral",
     "plot_longitudinal",
+    "plot_mode_shapes",
+    "plot_mode_tracks",
+    "plot_poles",
     "plot_transient",
     "plot_trim_map",
     "standard_groups",
@@ -414,4 +417,80 @@ def plot_transient(ts: TimeSeries, path: PathLike | None = None, title: str = ""
         ax.set_xlabel("")
     if title:
         fig.suptitle(title)
+    return _finish(fig, path)
+
+
+def plot_poles(modes: Sequence[object], path: PathLike | None = None) -> Figure:
+    """Pole map: eigenvalues in the complex plane, each labelled with its mode name."""
+    fig = _new_figure(1, 2)
+    ax_all, ax_slow = fig.subplots(1, 2)
+    for ax, title in ((ax_all, "all modes"), (ax_slow, "slow modes (|lambda| < 0.2 1/s)")):
+        for m in modes:
+            for lam in m.eigenvalues:  # type: ignore[attr-defined]
+                if title.startswith("slow") and abs(lam) >= 0.2:
+                    continue
+                ax.plot(lam.real, lam.imag, "x" if m.stable is not False else "o",  # type: ignore
+                        color="C3" if m.stable is False else "C0")  # type: ignore[attr-defined]
+                if lam.imag >= 0:
+                    ax.annotate(m.name, (lam.real, lam.imag), fontsize="x-small",  # type: ignore
+                                textcoords="offset points", xytext=(4, 4))
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.axhline(0.0, color="k", lw=0.8)
+        ax.set_xlabel("Re(lambda) [1/s]")
+        ax.set_ylabel("Im(lambda) [rad/s]")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+    return _finish(fig, path)
+
+
+def plot_mode_shapes(modes: Sequence[object], path: PathLike | None = None,
+                     min_magnitude: float = 0.05) -> Figure:
+    """Phasor diagram of each mode shape: one arrow per state (dimensionless magnitude)."""
+    shown = [m for m in modes if m.name != "neutral"]  # type: ignore[attr-defined]
+    ncols = min(3, max(1, len(shown)))
+    nrows = max(1, -(-len(shown) // ncols))
+    fig = _new_figure(nrows, ncols)
+    axes = np.atleast_1d(fig.subplots(nrows, ncols, subplot_kw={"projection": "polar"})).ravel()
+    for ax, m in zip(axes, shown, strict=False):
+        vec = m.vector  # type: ignore[attr-defined]
+        states = list(m.shape)  # type: ignore[attr-defined]
+        top = float(np.max(np.abs(vec)))
+        for k, s in enumerate(states):
+            mag = abs(vec[k]) / top
+            if mag < min_magnitude:
+                continue
+            ang = float(np.angle(vec[k] / vec[int(np.argmax(np.abs(vec)))]))
+            ax.annotate("", xy=(ang, mag), xytext=(0, 0),
+                        arrowprops={"arrowstyle": "->", "color": f"C{k % 10}"})
+            ax.text(ang, mag * 1.05, s, fontsize="x-small")
+        ax.set_ylim(0, 1.15)
+        ax.set_title(f"{m.name}  ({m.eigenvalue.real:.3g}{m.eigenvalue.imag:+.3g}j)",  # type: ignore
+                     fontsize="small")
+    for ax in axes[len(shown):]:
+        ax.set_visible(False)
+    return _finish(fig, path)
+
+
+def plot_mode_tracks(speeds: Sequence[float], tracks: Sequence[Sequence[object]],
+                     speed_label: str = "airspeed [m/s]", path: PathLike | None = None) -> Figure:
+    """Natural frequency and damping ratio of each tracked mode against speed."""
+    fig = _new_figure(2, 1)
+    ax_w, ax_z = fig.subplots(2, 1, sharex=True)
+    for track in tracks:
+        pts = [(v, m) for v, m in zip(speeds, track, strict=True) if m is not None]
+        names = [m.name for _, m in pts]  # type: ignore[attr-defined]
+        if not pts or all(n == "neutral" for n in names):
+            continue
+        label = max(set(names), key=names.count)
+        ax_w.plot([v for v, _ in pts], [m.natural_frequency for _, m in pts], marker=".",  # type: ignore
+                  label=label)
+        ax_z.plot([v for v, _ in pts], [m.damping_ratio for _, m in pts], marker=".",  # type: ignore
+                  label=label)
+    ax_w.set_ylabel("omega_n [rad/s]")
+    ax_w.set_yscale("log")
+    ax_z.set_ylabel("zeta [-]")
+    ax_z.set_xlabel(speed_label)
+    for ax in (ax_w, ax_z):
+        ax.grid(True, alpha=0.3)
+    ax_w.legend(fontsize="x-small", ncols=2)
     return _finish(fig, path)

@@ -267,6 +267,9 @@ class Aircraft:
         default; the other controls are held at the values the caller gives
     source : file the aircraft was read from (``"<memory>"`` if built in code)
     description : free text
+    reference_condition : the aircraft's reference flight condition, ``altitude``
+        [m] and ``airspeed`` [m/s] (either may be absent); ``symfd report``
+        uses it when no condition is given
     limits : flight-envelope limits, output name (a key of
         :data:`LIMIT_QUANTITIES`) -> ``(min, max)`` in SI units [rad, m/s or -],
         ``min < max``: the range of each model output within which the aircraft
@@ -286,6 +289,7 @@ class Aircraft:
     source: str = "<memory>"
     description: str = ""
     limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    reference_condition: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "controls", tuple(self.controls))

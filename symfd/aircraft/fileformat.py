@@ -36,7 +36,10 @@ what was expected.
     tables become nested dicts). A python model is imported and run: load only
     trusted files.
 ``[trim]`` (optional)
-    ``effectors``: names of the controls a longitudinal trim adjusts by default.
+    ``effectors``: names of the controls a longitudinal trim adjusts by default;
+    ``reference_altitude`` (length), ``reference_airspeed`` (speed): the
+    aircraft's reference flight condition, used by ``symfd report`` when no
+    condition is given.
 ``[limits]`` (optional)
     Flight-envelope limits: ``[min, max]`` ranges of model outputs within which
     the aircraft model is valid (trim bounds, simulation stop events), min < max:
@@ -402,14 +405,23 @@ def _read_aero(
     r.fail("aero.kind", f"unknown aero model kind {kind!r}; expected one of {AERO_KINDS}")
 
 
-def _read_trim(r: _Reader, data: Any, controls: Sequence[Control]) -> tuple[str, ...]:
-    t = r.table(data, "trim", optional=("effectors",))
+def _read_trim(r: _Reader, data: Any, controls: Sequence[Control]
+               ) -> tuple[tuple[str, ...], dict[str, float]]:
+    t = r.table(data, "trim", optional=("effectors", "reference_altitude",
+                                        "reference_airspeed"))
     effectors = r.array(t.get("effectors", []), "trim.effectors")
     names = [c.name for c in controls]
     for e in effectors:
         if e not in names:
             r.fail("trim.effectors", f"expected names of declared controls {names}, got {e!r}")
-    return tuple(effectors)
+    reference = {}
+    if "reference_altitude" in t:
+        reference["altitude"] = r.quantity(t["reference_altitude"], "trim.reference_altitude",
+                                           "length")
+    if "reference_airspeed" in t:
+        reference["airspeed"] = r.quantity(t["reference_airspeed"], "trim.reference_airspeed",
+                                           "speed", positive=True)
+    return tuple(effectors), reference
 
 
 def _read_limit(r: _Reader, value: Any, name: str) -> tuple[float, float]:
@@ -463,7 +475,7 @@ def parse_aircraft(data: Mapping[str, Any], source: str = "<memory>") -> Aircraf
         _read_propulsion(r, data["propulsion"], controls) if "propulsion" in data else None
     )
     aero = _read_aero(r, data["aero"], geometry, controls, settings)
-    trim = _read_trim(r, data.get("trim", {}), controls)
+    trim, reference = _read_trim(r, data.get("trim", {}), controls)
     limits = _read_limits(r, data.get("limits", {}))
     return Aircraft(
         name=name,
@@ -478,6 +490,7 @@ def parse_aircraft(data: Mapping[str, Any], source: str = "<memory>") -> Aircraf
         source=source,
         description=description,
         limits=limits,
+        reference_condition=reference,
     )
 
 

@@ -1,0 +1,231 @@
+"""The mode report: trim, exact linear model, eigenmotions, figures (the main job).
+
+:func:`analyze` trims, linearizes and classifies; :func:`write_report` writes
+``report.md`` (condition, trim table, A and B with names, coupling, mode table,
+figures embedded) and ``report.json``; :func:`report` does both.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.linalg import expm
+
+from symfd.linearize import LinearModel, coupling, linearize, subsystem
+from symfd.modes import MODE_TABLE_HEADER, Mode, mode_table, modes_of, track_modes
+from symfd.simulation import TimeSeries, simulate
+from symfd.tables import display, format_number, table
+from symfd.trim import TrimResult, TrimSpec, problem_for, trim
+
+PERTURBATIONS = (("q", 0.05), ("p", 0.05), ("r", 0.05))
+"""Initial-rate perturbations [rad/s] of the linear vs nonlinear comparisons."""
+
+
+@dataclass
+class ModeReport:
+    """Trim, linear model, modes and coupling at one flight condition."""
+
+    model: Any
+    trim: TrimResult
+    linear: LinearModel
+    modes: list[Mode]
+    coupling: dict[str, float]
+    figures: dict[str, Path] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{"trim", "modes", "A", "B", "states", "inputs", "coupling"}`` (SI units)."""
+        return {"trim": json.loads(self.trim.to_json()),
+                "modes": [_mode_dict(m) for m in self.modes],
+                "A": self.linear.A.tolist(), "B": self.linear.B.tolist(),
+                "states": list(self.linear.states), "inputs": list(self.linear.inputs),
+                "coupling": dict(self.coupling), **self.extra}
+
+
+def _mode_dict(m: Mode) -> dict[str, Any]:
+    d = m.to_dict()
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in d.items()}
+
+
+def analyze(model: Any, spec: TrimSpec, solver: str = "ipopt",
+            states: Sequence[str] | None = None) -> ModeReport:
+    """Trim ``model`` for ``spec``, linearize exactly and classify the modes.
+
+    ``states`` selects a subset of the states for the linear model (default:
+    all; the ignorable ones then appear as neutral modes).
+    """
+    result = trim(model, spec, solver=solver)
+    lm = linearize(model, result)
+    if states:
+        lm = subsystem(lm, list(states))
+    return ModeReport(model, result, lm, modes_of(lm), coupling(lm))
+
+
+def mode_text(rep: ModeReport) -> str:
+    """The mode table as text."""
+    return table(mode_table(rep.modes), MODE_TABLE_HEADER)
+
+
+# ------------------------------------------------------------------ figures
+
+def linear_response(lm: LinearModel, dx0: np.ndarray, times: np.ndarray) -> dict[str, np.ndarray]:
+    """Perturbation states and outputs of the linear model from ``dx0`` (exact, expm)."""
+    step = expm(lm.A * (times[1] - times[0])) if times.size > 1 else np.eye(len(lm.states))
+    xs = np.empty((times.size, len(lm.states)))
+    x = np.asarray(dx0, dtype=float)
+    for i in range(times.size):
+        xs[i] = x
+        x = step @ x
+    ys = xs @ lm.C.T
+    out = {s: xs[:, j] for j, s in enumerate(lm.states)}
+    out.update({o: ys[:, j] for j, o in enumerate(lm.outputs)})
+    return out
+
+
+def linear_vs_nonlinear(rep: ModeReport, state: str, delta: float, duration: float = 30.0,
+                        dt: float = 0.1) -> tuple[TimeSeries, TimeSeries]:
+    """Perturbation histories (minus the trim) of the nonlinear and the linear model."""
+    model, lm = rep.model, rep.linear
+    x0 = rep.trim.x.copy()
+    x0[model.states.index(state)] += delta
+    run = simulate(model, x0, rep.trim.u, rep.trim.p, t_final=duration, dt=dt)
+    dx0 = np.zeros(len(lm.states))
+    dx0[lm.states.index(state)] = delta
+    lin = linear_response(lm, dx0, run.t)
+    base = {**rep.trim.states, **rep.trim.outputs, **rep.trim.inputs}
+    names = [n for n in lin if n in run.columns]
+    nonlinear = TimeSeries(run.t, {n: run[n] - base[n] for n in names},
+                           {n: run.units[n] for n in names}, {n: "state" for n in names},
+                           {"model": "nonlinear"})
+    linear = TimeSeries(run.t, {n: lin[n] for n in names}, {n: run.units[n] for n in names},
+                        {n: "state" for n in names}, {"model": "linear"})
+    return nonlinear, linear
+
+
+def speed_tracks(rep: ModeReport, factors: Sequence[float] = tuple(np.linspace(0.8, 1.8, 11))
+                 ) -> tuple[list[float], list[list[Mode | None]]]:
+    """Modes tracked over airspeeds ``factor * V`` at the trim altitude (warm-started)."""
+    spec = rep.trim.spec
+    v_ref = rep.trim.outputs["airspeed"]
+    problem = problem_for(rep.model, spec.with_condition(airspeed=v_ref))
+    speeds, mode_lists, guess = [], [], rep.trim
+    for f in factors:
+        s = spec.with_condition(airspeed=float(f * v_ref))
+        res = problem.solve(s, guess=guess, solver="auto", raise_on_failure=False)
+        if not res.success:
+            continue
+        guess = res
+        lm = linearize(rep.model, res)
+        if rep.linear.states != lm.states:
+            lm = subsystem(lm, rep.linear.states)
+        speeds.append(float(f * v_ref))
+        mode_lists.append(modes_of(lm))
+    return speeds, track_modes(mode_lists, rep.linear.states)
+
+
+def make_figures(rep: ModeReport, folder: Path, duration: float = 30.0) -> dict[str, Path]:
+    """Pole map, mode shapes, linear vs nonlinear responses, omega_n and zeta vs speed."""
+    from symfd.plotting import compare, plot_mode_shapes, plot_mode_tracks, plot_poles
+
+    folder.mkdir(parents=True, exist_ok=True)
+    figs = {"poles": folder / "poles.png", "mode_shapes": folder / "mode_shapes.png"}
+    plot_poles(rep.modes, figs["poles"])
+    plot_mode_shapes(rep.modes, figs["mode_shapes"])
+    columns = {"q": ["airspeed", "alpha", "q", "theta"], "p": ["beta", "p", "r", "phi"],
+               "r": ["beta", "p", "r", "phi"]}
+    for state, delta in PERTURBATIONS:
+        if state not in rep.linear.states:
+            continue
+        nonlinear, linear = linear_vs_nonlinear(rep, state, delta, duration)
+        cols = [c for c in columns[state] if c in nonlinear.columns]
+        path = folder / f"linear_vs_nonlinear_{state}.png"
+        compare({"nonlinear": nonlinear, "linear": linear}, cols, path)
+        figs[f"linear_vs_nonlinear_{state}"] = path
+    speeds, tracks = speed_tracks(rep)
+    if len(speeds) > 1:
+        figs["mode_tracks"] = folder / "mode_tracks.png"
+        plot_mode_tracks(speeds, tracks, path=figs["mode_tracks"])
+    return figs
+
+
+# ------------------------------------------------------------------- writing
+
+def _matrix_md(m: np.ndarray, rows: Sequence[str], cols: Sequence[str]) -> str:
+    head = "| | " + " | ".join(cols) + " |"
+    sep = "|---" * (len(cols) + 1) + "|"
+    body = ["| " + r + " | " + " | ".join(format_number(float(v)) for v in m[i]) + " |"
+            for i, r in enumerate(rows)]
+    return "\n".join([head, sep, *body])
+
+
+def _values_md(values: dict[str, float], units: dict[str, str]) -> str:
+    lines = ["| name | value | unit |", "|---|---|---|"]
+    for k, v in values.items():
+        shown, unit = display(v, units.get(k, ""))
+        lines.append(f"| {k} | {format_number(shown)} | {unit} |")
+    return "\n".join(lines)
+
+
+def report_markdown(rep: ModeReport, folder: Path) -> str:
+    """The text of report.md."""
+    model, res, lm = rep.model, rep.trim, rep.linear
+    units = {v.name: v.unit for v in (*model.states, *model.inputs, *model.outputs)}
+    modes = ["| " + " | ".join(MODE_TABLE_HEADER) + " |", "|---" * len(MODE_TABLE_HEADER) + "|"]
+    modes += ["| " + " | ".join(format_number(c) if not isinstance(c, str) else c for c in row)
+              + " |" for row in mode_table(rep.modes)]
+    cond = ", ".join(f"{k} = {format_number(v) if isinstance(v, float) else v}"
+                     for k, v in res.condition().items())
+    parts = [
+        f"# {model.name}: trim, linear model and eigenmotions", "",
+        f"Model: {model.description}.", "",
+        f"Condition: {cond} (SI units, radians).", "",
+        f"Trim: {res.solver} {res.status}, {res.iterations} iterations, "
+        f"{res.time_s * 1e3:.2f} ms, max residual {res.max_residual:.2e}.", "",
+        "## Trimmed states", "", _values_md(res.states, units), "",
+        "## Trimmed inputs", "", _values_md(res.inputs, units), "",
+        "## Outputs at trim", "", _values_md(res.outputs, units), "",
+        "## Linear model (SI units, radians)", "",
+        "State matrix A (row: derivative of, column: with respect to):", "",
+        _matrix_md(lm.A, lm.states, lm.states), "", "Input matrix B:", "",
+        _matrix_md(lm.B, lm.states, lm.inputs), "",
+        "Longitudinal-lateral coupling (largest |entry| of each block): "
+        + ", ".join(f"{k} = {v:.3g}" for k, v in rep.coupling.items()) + ".", "",
+        "## Eigenmotions", "", *modes, "",
+    ]
+    for key, path in rep.figures.items():
+        parts += [f"### {key.replace('_', ' ')}", "", f"![{key}]({path.relative_to(folder)})", ""]
+    for section in rep.extra.get("markdown_sections", []):
+        parts += [section, ""]
+    return "\n".join(parts)
+
+
+def write_report(rep: ModeReport, out_dir: str | Path, figures: bool = True,
+                 duration: float = 30.0) -> dict[str, Path]:
+    """Write report.md, report.json and the figures into ``out_dir``."""
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    if figures:
+        rep.figures = make_figures(rep, folder / "figures", duration)
+    md = folder / "report.md"
+    js = folder / "report.json"
+    md.write_text(report_markdown(rep, folder))
+    data = rep.to_dict()
+    data["figures"] = {k: str(v.relative_to(folder)) for k, v in rep.figures.items()}
+    data.pop("markdown_sections", None)
+    js.write_text(json.dumps(data, indent=2))
+    return {"markdown": md, "json": js, **rep.figures}
+
+
+def report(model: Any, spec: TrimSpec, out_dir: str | Path, figures: bool = True,
+           states: Sequence[str] | None = None) -> ModeReport:
+    """Analyze and write the report; returns the ModeReport."""
+    rep = analyze(model, spec, states=states)
+    write_report(rep, out_dir, figures=figures)
+    return rep
