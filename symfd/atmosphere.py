@@ -243,7 +243,7 @@ class Atmosphere(ABC):
             except (TypeError, ValueError) as exc:
                 raise AtmosphereError(f"altitude must be a number or an array, got {h!r}") from exc
         if not bk.is_symbolic(h):
-            self._check_altitude(h)
+            self.check_altitude(h)
         return self._evaluate(h)
 
     def function(self) -> ca.Function:
@@ -268,7 +268,7 @@ class Atmosphere(ABC):
             ["temperature", "pressure", "density", "speed_of_sound"],
         )
 
-    def _check_altitude(self, h: Any) -> None:
+    def check_altitude(self, h: Any) -> None:
         """Raise :class:`AtmosphereError` if a numeric altitude is not finite or out of range."""
         values = np.asarray(h, dtype=float).ravel()
         bounds = f"{_fmt_bound(self.h_min)} to {_fmt_bound(self.h_max)} m"

@@ -61,6 +61,8 @@ class VariableSet:
     def __post_init__(self) -> None:
         object.__setattr__(self, "variables", tuple(self.variables))
         names = [v.name for v in self.variables]
+        object.__setattr__(self, "_names", tuple(names))
+        object.__setattr__(self, "_index", {n: i for i, n in enumerate(names)})
         dupes = sorted({n for n in names if names.count(n) > 1})
         if dupes:
             raise ModelError(f"duplicate {self.kind} names: {', '.join(dupes)}")
@@ -75,18 +77,19 @@ class VariableSet:
         return self.variables[self.index(name)]
 
     def __contains__(self, name: object) -> bool:
-        return name in self.names
+        return name in self._index
 
     @property
     def names(self) -> list[str]:
         """Names in vector order."""
-        return [v.name for v in self.variables]
+        return list(self._names)
 
     def index(self, name: str) -> int:
         """Position of ``name`` in the vector; :class:`ModelError` for an unknown name."""
-        for i, v in enumerate(self.variables):
-            if v.name == name:
-                return i
+        try:
+            return self._index[name]
+        except (KeyError, TypeError):
+            pass
         raise ModelError(f"unknown {self.kind} {name!r}: expected one of "
                          f"{', '.join(self.names) or '(none)'}")
 

@@ -62,8 +62,12 @@ def control_inputs(aircraft: Any) -> tuple[Variable, ...]:
 def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
     """A numeric check: positive mass and a physical inertia tensor."""
     idx = {n: parameters.index(n) for n in ("mass", "Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz")}
+    accepted: set[bytes] = set()  # mass properties already found physical
 
     def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+        key = np.asarray([p[i] for i in idx.values()]).tobytes()
+        if key in accepted:
+            return
         mass = p[idx["mass"]]
         if not mass > 0:
             raise ModelError(f"parameter mass = {mass:g} kg: expected a positive mass")
@@ -72,6 +76,8 @@ def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.
         problem = inertia_problem(tensor)
         if problem:
             raise ModelError(f"parameters Ixx..Iyz: {problem}")
+        if len(accepted) < 64:
+            accepted.add(key)
 
     return check
 
@@ -88,7 +94,7 @@ def air_check(fun: ca.Function, atmosphere: Atmosphere
         if not speed > 0:
             raise AirDataError(f"airspeed is {speed:g} m/s: alpha and beta are undefined at "
                                "zero airspeed (expected an air-relative speed > 0)")
-        atmosphere.properties(altitude)
+        atmosphere.check_altitude(altitude)
 
     return check
 

@@ -63,6 +63,33 @@ def _rate_scale(unit: str) -> float:
     return {"m/s": STANDARD_GRAVITY, "m": 100.0}.get(unit, 1.0)
 
 
+class _BufferedFunction:
+    """Low-overhead numeric calls of a casadi.Function through preallocated buffers.
+
+    Not thread-safe: one per TrimProblem, which worker processes rebuild.
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self._buffer, self._evaluate = fun.buffer()
+        self._args = [np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())]
+        self._res = [np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        for dst, src in zip(self._args, args, strict=True):
+            dst[:] = src
+        self._evaluate()
+        return [r.copy() for r in self._res]
+
+    def stats(self) -> dict[str, Any]:
+        """Statistics of the last call (solver iterations, status)."""
+        return self._buffer.stats()
+
+
 class TrimProblem:
     """A trim NLP for ``model`` with the structure of ``spec`` (see module docstring).
 
@@ -104,7 +131,6 @@ class TrimProblem:
         u = ca.vertcat(*[by_name[n] for n in model.inputs.names])
         xdot = model.f(x, u, pm)
         y = model.h(x, u, pm)
-        self._x_fun = ca.Function("trim_state", [zs, fixed], [x, u], ["z", "held"], ["x", "u"])
         ctx = _Context(model, x, u, xdot, y)
         self.equations = [ctx.equation(n) for n in st.equations]
         targets = ca.SX.sym("target", len(self.equations))
@@ -118,10 +144,9 @@ class TrimProblem:
         self.nlp = {"x": zs, "p": self.params, "f": objective, "g": ca.vertcat(g_eq, g_in)}
         self._g_eq = ca.Function("trim_equations", [zs, self.params], [g_eq], ["z", "p"],
                                  ["g"])
-        self._g_all = ca.Function("trim_constraints", [zs, self.params], [self.nlp["g"]],
-                                  ["z", "p"], ["g"])
-        self._xdot = ca.Function("trim_xdot", [zs, self.params], [xdot, y], ["z", "p"],
-                                 ["xdot", "y"])
+        self._post = _BufferedFunction(ca.Function(
+            "trim_point", [zs, self.params], [x, u, xdot, y, self.nlp["g"]], ["z", "p"],
+            ["x", "u", "xdot", "y", "g"]))
         self.lbx, self.ubx = self._variable_bounds()
         self.lbg = np.concatenate([np.zeros(self.n_eq), [c.lower for c in self.inequalities]])
         self.ubg = np.concatenate([np.zeros(self.n_eq), [c.upper for c in self.inequalities]])
@@ -162,8 +187,8 @@ class TrimProblem:
                 raise TrimSpecError(f"the Newton solver needs a square problem; this one has "
                                     f"{len(self.structure.free)} unknowns for {self.n_eq} "
                                     "equations (use ipopt or sqp)")
-            solver = ca.rootfinder(name, "newton", self._g_eq, {
-                "abstol": 1e-13, "max_iter": 30, "error_on_fail": False})
+            solver = _BufferedFunction(ca.rootfinder(name, "newton", self._g_eq, {
+                "abstol": 1e-13, "max_iter": 30, "error_on_fail": False}))
         elif kind == "sqp":
             solver = ca.nlpsol(name, "sqpmethod", self.nlp, {
                 "qpsol": "qrqp", "print_time": False, "print_header": False,
@@ -184,9 +209,13 @@ class TrimProblem:
             raise TrimSpecError("this spec has a different structure from the compiled trim "
                                 "problem; build a new TrimProblem for it")
         pm = self.model.default_parameters if p_model is None else np.asarray(p_model, float)
-        held = [self._held_value(n, spec, pm) for n in self.structure.fixed]
-        targets = [self._target_value(e.target, spec) for e in self.equations]
-        return np.concatenate([held, targets, pm])
+        held_values = self._held_values(spec, pm)
+        held = [spec.fix[n] if n in spec.fix else held_values.get(n, 0.0)
+                for n in self.structure.fixed]
+        target_values = self._target_values(spec)
+        targets = [self._constraint_target(e.target, spec) if e.target.startswith("constraint:")
+                   else target_values[e.target] for e in self.equations]
+        return np.concatenate([held, targets, pm]).astype(float)
 
     def true_airspeed(self, spec: TrimSpec) -> float:
         """The true airspeed [m/s] of the spec's speed condition."""
@@ -197,25 +226,26 @@ class TrimProblem:
             return float(spec.mach * atm.properties(spec.altitude).speed_of_sound)
         return true_airspeed_from_calibrated(spec.cas, atm, spec.altitude)
 
-    def _held_value(self, name: str, spec: TrimSpec, pm: np.ndarray) -> float:
-        if name in spec.fix:
-            return float(spec.fix[name])
-        pars = dict(zip(self.model.parameters.names, pm, strict=True))
-        values = {"x": 0.0, "y": 0.0, "z": -spec.altitude, "psi": spec.heading,
-                  "phi": spec.bank or 0.0, "p": spec.roll_rate or 0.0,
-                  "q": spec.pitch_rate or 0.0, "r": 0.0, "delta": spec.latitude,
-                  "tau": spec.longitude, "R": pars.get("R_earth", 0.0) + spec.altitude}
-        return float(values.get(name, 0.0))
+    def _held_values(self, spec: TrimSpec, pm: np.ndarray) -> dict[str, float]:
+        """Values of the variables a preset holds (the user's ``fix`` overrides them)."""
+        names = self.model.parameters.names
+        r_earth = float(pm[names.index("R_earth")]) if "R_earth" in names else 0.0
+        return {"x": 0.0, "y": 0.0, "z": -spec.altitude, "psi": spec.heading,
+                "phi": spec.bank or 0.0, "p": spec.roll_rate or 0.0,
+                "q": spec.pitch_rate or 0.0, "r": 0.0, "delta": spec.latitude,
+                "tau": spec.longitude, "R": r_earth + spec.altitude}
 
-    def _target_value(self, target: str, spec: TrimSpec) -> float:
-        if target.startswith("constraint:"):
-            out = target.split(":", 1)[1]
-            return next(c.lower for c in spec.constraints if c.output == out)
-        values = {"zero": 0.0, "airspeed": self.true_airspeed(spec), "mach": spec.mach or 0.0,
-                  "gamma": spec.gamma, "turn_rate": spec.turn_rate or 0.0,
-                  "beta": spec.sideslip or 0.0, "load_factor": spec.load_factor or 0.0,
-                  "bank": spec.bank or 0.0, "heading": spec.heading}
-        return float(values[target])
+    def _target_values(self, spec: TrimSpec) -> dict[str, float]:
+        """Right-hand sides of the equations, by target name."""
+        return {"zero": 0.0, "airspeed": self.true_airspeed(spec), "mach": spec.mach or 0.0,
+                "gamma": spec.gamma, "turn_rate": spec.turn_rate or 0.0,
+                "beta": spec.sideslip or 0.0, "load_factor": spec.load_factor or 0.0,
+                "bank": spec.bank or 0.0, "heading": spec.heading}
+
+    @staticmethod
+    def _constraint_target(target: str, spec: TrimSpec) -> float:
+        out = target.split(":", 1)[1]
+        return float(next(c.lower for c in spec.constraints if c.output == out))
 
     # ------------------------------------------------------------------ solve
     def solve(self, spec: TrimSpec, guess: Any = None, solver: str = "ipopt",
@@ -265,7 +295,7 @@ class TrimProblem:
         solver = self._solver(kind)
         start = time.perf_counter()
         if kind == "newton":
-            z = np.array(solver(z0, params)).ravel()
+            (z,) = solver(z0, params)
             stats = solver.stats()
             status = stats.get("return_status", "unknown")
             ok = bool(stats.get("success", False))
@@ -284,10 +314,8 @@ class TrimProblem:
                 solver_ok: bool, status: str, iterations: int, elapsed: float) -> TrimResult:
         model = self.model
         n_fixed = len(self.structure.fixed)
-        x, u = (np.array(v).ravel() for v in self._x_fun(z, params[:n_fixed]))
         pm = params[n_fixed + self.n_eq:]
-        xdot, y = (np.array(v).ravel() for v in self._xdot(z, params))
-        g = np.array(self._g_all(z, params)).ravel()
+        x, u, xdot, y, g = self._post(z, params)
         residuals = {e.name: float(g[i] * e.scale) for i, e in enumerate(self.equations)}
         messages = []
         if not solver_ok:

@@ -8,9 +8,9 @@ stay in the table, flagged, and the next point starts from the last success.
 Grid variables are TrimSpec fields (``altitude``, ``airspeed``, ``mach``,
 ``gamma``, ``turn_rate``, ...) or model parameters (``mass``, ``Ixx``, ...).
 
-Large sweeps run in worker processes (``workers > 1``): the grid is split into
-chunks along its first variable, each worker rebuilds the model from its
-recipe and sweeps its chunk; :func:`sweep_chunk` is the unit of work and is a
+Large sweeps run in worker processes (``workers > 1``): the serpentine order is
+cut into one contiguous chunk per worker, each worker rebuilds the model from
+its recipe and sweeps its chunk with warm starts; :func:`sweep_chunk` is the unit of work and is a
 plain picklable function, so the same chunks can be handed to a Dask cluster.
 """
 
@@ -120,14 +120,17 @@ def sweep_chunk(model: Any, spec: TrimSpec, points: Sequence[Mapping[str, float]
                 solver: str = "auto",
                 progress: Callable[[int], None] | None = None) -> tuple[list[dict], int]:
     """Trim at ``points`` in the given order with warm starts; returns rows and builds."""
+    from symfd.trim import problem_for
+
     problem: TrimProblem | None = None
     last_good = None
     rows = []
+    builds = 0
     for point in points:
         pspec, p_model = _split(spec, model, point)
         if problem is None:
             builds_before = TrimProblem.builds
-            problem = TrimProblem(model, pspec)
+            problem = problem_for(model, pspec)
             builds = TrimProblem.builds - builds_before
         result = problem.solve(pspec, guess=last_good, solver=solver if last_good else "ipopt",
                                p_model=p_model, raise_on_failure=False)
@@ -139,7 +142,7 @@ def sweep_chunk(model: Any, spec: TrimSpec, points: Sequence[Mapping[str, float]
         rows.append(_row(model, point, result))
         if progress:
             progress(1)
-    return rows, builds if problem else 0
+    return rows, builds
 
 
 def _worker(recipe: dict[str, Any], spec: TrimSpec, points: list[dict[str, float]],
@@ -190,15 +193,12 @@ def _parallel(model: Any, spec: TrimSpec, points: list[dict[str, float]], names:
         raise TrimSpecError(f"model {model.name!r} cannot be rebuilt in worker processes (it "
                             "was not made by symfd.eom.build_model from a file or built-in "
                             "aircraft); use workers=1")
-    outer = names[0]
-    chunks: dict[float, list[dict[str, float]]] = {}
-    for p in points:
-        chunks.setdefault(p[outer], []).append(p)
+    size = -(-len(points) // workers)
+    chunks = [points[i:i + size] for i in range(0, len(points), size)]
     rows: list[dict] = []
     builds = 0
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_worker, recipe, spec, chunk, solver) for chunk in
-                   chunks.values()]
+        futures = [pool.submit(_worker, recipe, spec, chunk, solver) for chunk in chunks]
         for fut in futures:
             chunk_rows, chunk_builds = fut.result()
             rows.extend(chunk_rows)
