@@ -51,3 +51,19 @@ class TrimError(SymfdError, RuntimeError):
     def __init__(self, message: str, result: object = None) -> None:
         super().__init__(message)
         self.result = result
+
+
+class OcpSpecError(SymfdError, ValueError):
+    """An optimal-control problem that is not well posed: unknown name, bad bound or option."""
+
+
+class OcpError(SymfdError, RuntimeError):
+    """An optimal-control solve that failed; ``result`` holds the best iterate."""
+
+    def __init__(self, message: str, result: object = None) -> None:
+        super().__init__(message)
+        self.result = result
+
+
+class OcpWarning(UserWarning):
+    """A solution that is valid but suspect (e.g. an Euler model near theta = +/-90 deg)."""

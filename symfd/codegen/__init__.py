@@ -1,0 +1,321 @@
+"""Generated C for embedded use: dynamics, outputs, linear model, RK4 step, on-board trim.
+
+>>> lib = generate(build_model("bizjet"), "out/c")      # doctest: +SKIP
+>>> c = compile_library(lib)                              # doctest: +SKIP
+>>> c.dynamics(x, u)                                      # doctest: +SKIP
+
+:func:`generate` writes, for a model named ``<m>`` (or ``prefix``), the folder
+with ``<m>.h`` and ``<m>.c`` (the API), ``<m>_kernels.c/.h`` (CasADi's
+kernels), ``Makefile``, ``CMakeLists.txt``, ``README.md``, the self-test
+``<m>_selftest.c`` and its reference vectors ``<m>_reference.txt``.
+:func:`compile_library` builds a shared library of it and loads it with
+ctypes (:class:`CLibrary`), so Python can call the generated code directly.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from symfd.codegen import capi, files
+from symfd.codegen.kernels import generate_kernels, model_kernels, trim_modes, work_sizes
+from symfd.errors import ModelError, SymfdError
+
+STRICT_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+HEAP_SYMBOLS = ("malloc", "calloc", "realloc", "free")
+
+
+class CodegenError(SymfdError, RuntimeError):
+    """Generating, compiling or running the C code failed."""
+
+
+@dataclass
+class GeneratedLibrary:
+    """What :func:`generate` wrote.
+
+    Attributes
+    ----------
+    folder, prefix : where and under which name
+    real : 'double' or 'float'
+    files : name -> path of every file written
+    sizes : work-array sizes of the kernels (arg, res, iw, w)
+    trim : whether the on-board trim is included
+    model_hash : SHA-256 of the model's equations and names
+    """
+
+    folder: Path
+    prefix: str
+    real: str
+    files: dict[str, Path]
+    sizes: dict[str, int]
+    trim: bool
+    model_hash: str
+    model: Any = field(repr=False, default=None)
+
+    @property
+    def work_bytes(self) -> int:
+        """Bytes of the static work buffers."""
+        return capi.work_bytes(self.sizes, self.real)
+
+
+def _check_prefix(prefix: str) -> str:
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", prefix):
+        raise ModelError(f"prefix {prefix!r} is not a C identifier: expected letters, digits "
+                         "and underscores, not starting with a digit")
+    return prefix
+
+
+def default_points(model: Any, count: int = 8, seed: int = 0) -> list[tuple[np.ndarray,
+                                                                            np.ndarray]]:
+    """Random valid states and inputs around the reference trim (for reference vectors)."""
+    from symfd.trim import trim
+
+    aircraft = model.meta["aircraft"]
+    ref = dict(aircraft.reference_condition) or {"altitude": 1000.0, "airspeed": 100.0}
+    base = trim(model, altitude=ref["altitude"], airspeed=ref["airspeed"])
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(aircraft.control_lower), np.array(aircraft.control_upper)
+    points = [(base.x, base.u)]
+    for _ in range(count - 1):
+        x = base.x.copy()
+        for name, spread in (("u", 20.0), ("v", 5.0), ("w", 5.0), ("p", 0.3), ("q", 0.3),
+                             ("r", 0.3), ("z", 500.0)):
+            if name in model.states:
+                x[model.states.index(name)] += rng.uniform(-spread, spread)
+        if "phi" in model.states:
+            for name, spread in (("phi", 1.0), ("theta", 0.5), ("psi", 3.0)):
+                x[model.states.index(name)] += rng.uniform(-spread, spread)
+        u = lo + (hi - lo) * rng.uniform(0.1, 0.9, lo.size)
+        points.append((x, u))
+    return points
+
+
+TRIM_CASES = ((0, 0.0, 1.0, 0.0, 0.0), (0, -1000.0, 0.8, 0.0, 0.0), (0, 2000.0, 1.3, 0.02, 0.0),
+              (1, 0.0, 1.0, 0.0, 0.05), (1, -1000.0, 1.15, 0.0, 0.08))
+"""Reference trim cases: mode, altitude offset [m] and airspeed factor about the aircraft's
+reference condition, flight-path angle [rad], turn rate [rad/s]."""
+FLOAT_TRIM_CASES = (TRIM_CASES[0], TRIM_CASES[1], TRIM_CASES[3])
+"""Single precision: the cases near the reference condition (see the generated README)."""
+
+
+def default_trims(model: Any, real: str = "double") -> list[dict[str, Any]]:
+    """Trim cases for the reference file: several conditions and one infeasible request."""
+    from symfd.trim import trim
+
+    ref = dict(model.meta["aircraft"].reference_condition) or {"altitude": 1000.0,
+                                                                "airspeed": 100.0}
+    cases = []
+    for mode, dh, fv, gamma, rate in (FLOAT_TRIM_CASES if real == "float" else TRIM_CASES):
+        h, v = max(0.0, ref["altitude"] + dh), ref["airspeed"] * fv
+        kw = {"maneuver": "turn", "turn_rate": rate} if mode else {"maneuver": "climb"}
+        r = trim(model, altitude=h, airspeed=v, gamma=gamma, **kw)
+        cases.append({"mode": mode, "altitude": h, "airspeed": v, "gamma": gamma,
+                      "turn_rate": rate, "heading": 0.0, "expect_failure": False,
+                      "held_u": np.zeros(model.nu), "x": r.x, "u": r.u})
+    cases.append({"mode": 0, "altitude": 0.0, "airspeed": 3.0 * ref["airspeed"], "gamma": 0.0,
+                  "turn_rate": 0.0, "heading": 0.0, "expect_failure": True,
+                  "held_u": np.zeros(model.nu), "x": np.zeros(model.nx),
+                  "u": np.zeros(model.nu)})
+    return cases
+
+
+def generate(model: Any, out_dir: str | Path, prefix: str | None = None, real: str = "double",
+             trim: bool = True, substeps: int = 1, reference: bool = True) -> GeneratedLibrary:
+    """Generate the C library of ``model`` into ``out_dir`` (see the module docstring)."""
+    prefix = _check_prefix(prefix or model.name)
+    if substeps < 1:
+        raise ModelError(f"substeps must be >= 1, got {substeps}")
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    kernels = model_kernels(model, prefix, substeps)
+    modes = trim_modes(model, prefix) if trim else []
+    functions = [*kernels, *[m.solver for m in modes]]
+    sizes = work_sizes(functions)
+    model_hash = model.hash()
+    written: dict[str, Path] = {}
+    src, hdr = generate_kernels(functions, folder, f"{prefix}_kernels", real)
+    written.update({src.name: src, hdr.name: hdr})
+    for name, text in (
+            (f"{prefix}.h", capi.header(model, prefix, real, model_hash, trim, substeps, sizes)),
+            (f"{prefix}.c", capi.source(model, prefix, real, sizes, modes)),
+            (f"{prefix}_selftest.c", files.selftest(prefix, real)),
+            ("Makefile", files.makefile(prefix)),
+            ("CMakeLists.txt", files.cmakelists(prefix)),
+            ("README.md", files.readme(model, prefix, real, model_hash, trim, sizes, substeps))):
+        written[name] = files.write(folder, name, text)
+    if reference:
+        text = files.reference_vectors(model, default_points(model),
+                                       default_trims(model, real) if trim else [],
+                                       substeps=substeps)
+        written[f"{prefix}_reference.txt"] = files.write(folder, f"{prefix}_reference.txt", text)
+    return GeneratedLibrary(folder, prefix, real, written, sizes, trim, model_hash, model)
+
+
+def _compiler() -> str:
+    for cc in ("cc", "gcc", "clang"):
+        if shutil.which(cc):
+            return cc
+    raise CodegenError("no C compiler found (looked for cc, gcc, clang)")
+
+
+def _run(cmd: list[str], cwd: Path) -> str:
+    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise CodegenError(f"`{' '.join(cmd)}` failed in {cwd}:\n{proc.stdout}{proc.stderr}")
+    return proc.stdout + proc.stderr
+
+
+def build(lib: GeneratedLibrary, flags: tuple[str, ...] = STRICT_FLAGS) -> dict[str, Any]:
+    """Compile with ``flags`` (strict by default), archive, link and run the self-test.
+
+    Returns the compiler output (empty when warning-free), the heap symbols
+    found by ``nm`` (must be none), object sizes, and the self-test's output.
+    """
+    cc = _compiler()
+    folder, p = lib.folder, lib.prefix
+    out = ""
+    for name in (p, f"{p}_kernels"):
+        out += _run([cc, *flags, "-c", f"{name}.c", "-o", f"{name}.o"], folder)
+    _run(["ar", "rcs", f"lib{p}.a", f"{p}.o", f"{p}_kernels.o"], folder)
+    out += _run([cc, *flags, f"{p}_selftest.c", f"lib{p}.a", "-lm", "-o", f"{p}_selftest"],
+                folder)
+    heap = heap_symbols(folder / f"lib{p}.a")
+    sizes = object_sizes(folder / f"lib{p}.a")
+    proc = subprocess.run([f"./{p}_selftest", f"{p}_reference.txt"], cwd=folder,
+                          capture_output=True, text=True)
+    return {"compiler_output": out, "heap_symbols": heap, "text_bytes": sizes,
+            "selftest": proc.stdout.strip(), "selftest_ok": proc.returncode == 0}
+
+
+def heap_symbols(archive: Path) -> list[str]:
+    """Undefined heap-allocation symbols referenced by an archive (``nm -u``)."""
+    if not shutil.which("nm"):
+        raise CodegenError("nm not found: cannot check for heap symbols")
+    text = subprocess.run(["nm", "-u", str(archive)], capture_output=True, text=True).stdout
+    found = {line.split()[-1] for line in text.splitlines() if line.strip()}
+    return sorted(s for s in found if s.lstrip("_") in HEAP_SYMBOLS)
+
+
+def object_sizes(archive: Path) -> int:
+    """Code size (text segment bytes) of an archive, from ``size``; -1 if unavailable."""
+    if not shutil.which("size"):
+        return -1
+    text = subprocess.run(["size", str(archive)], capture_output=True, text=True).stdout
+    total = 0
+    for line in text.splitlines()[1:]:
+        parts = line.split()
+        if parts and parts[0].isdigit():
+            total += int(parts[0])
+    return total
+
+
+class CLibrary:
+    """The generated library loaded with ctypes: numpy in, numpy out."""
+
+    def __init__(self, lib: GeneratedLibrary, path: Path) -> None:
+        self.info = lib
+        self.model = lib.model
+        self._dll = ctypes.CDLL(str(path))
+        self._real = ctypes.c_float if lib.real == "float" else ctypes.c_double
+        self._np = np.float32 if lib.real == "float" else np.float64
+        p = lib.prefix
+        self._fun = {name: getattr(self._dll, f"{p}_{name}") for name in
+                     ("dynamics", "outputs", "linearize", "step", "step_n")}
+        self._trim = getattr(self._dll, f"{p}_trim") if lib.trim else None
+
+    def _buf(self, values: Any, n: int) -> np.ndarray:
+        arr = np.ascontiguousarray(np.asarray(values, dtype=self._np).ravel())
+        if arr.size != n:
+            raise ModelError(f"expected {n} values, got {arr.size}")
+        return arr
+
+    def _ptr(self, arr: np.ndarray | None) -> Any:
+        return None if arr is None else arr.ctypes.data_as(ctypes.POINTER(self._real))
+
+    def _call(self, name: str, *args: Any) -> None:
+        status = self._fun[name](*args)
+        if status != 0:
+            raise CodegenError(f"{self.info.prefix}_{name} returned {status}")
+
+    def _params(self, p: Any) -> np.ndarray | None:
+        return None if p is None else self._buf(p, self.model.np)
+
+    def dynamics(self, x: Any, u: Any, p: Any = None) -> np.ndarray:
+        """``<m>_dynamics``."""
+        m = self.model
+        out = np.zeros(m.nx, dtype=self._np)
+        xb, ub, pb = self._buf(x, m.nx), self._buf(u, m.nu), self._params(p)
+        self._call("dynamics", self._ptr(xb), self._ptr(ub), self._ptr(pb), self._ptr(out))
+        return out.astype(float)
+
+    def outputs(self, x: Any, u: Any, p: Any = None) -> np.ndarray:
+        """``<m>_outputs``."""
+        m = self.model
+        out = np.zeros(m.ny, dtype=self._np)
+        xb, ub, pb = self._buf(x, m.nx), self._buf(u, m.nu), self._params(p)
+        self._call("outputs", self._ptr(xb), self._ptr(ub), self._ptr(pb), self._ptr(out))
+        return out.astype(float)
+
+    def linearize(self, x: Any, u: Any, p: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """``<m>_linearize``: (A, B) as numpy matrices (the C arrays are column-major)."""
+        m = self.model
+        a = np.zeros(m.nx * m.nx, dtype=self._np)
+        b = np.zeros(m.nx * m.nu, dtype=self._np)
+        xb, ub, pb = self._buf(x, m.nx), self._buf(u, m.nu), self._params(p)
+        self._call("linearize", self._ptr(xb), self._ptr(ub), self._ptr(pb), self._ptr(a),
+                   self._ptr(b))
+        return (a.reshape(m.nx, m.nx, order="F").astype(float),
+                b.reshape(m.nu, m.nx).T.astype(float))
+
+    def step(self, x: Any, u: Any, dt: float, p: Any = None, n: int = 1) -> np.ndarray:
+        """``<m>_step_n``: n RK4 steps of dt / n."""
+        m = self.model
+        xb, ub, pb = self._buf(x, m.nx).copy(), self._buf(u, m.nu), self._params(p)
+        self._call("step_n", self._ptr(xb), self._ptr(ub), self._ptr(pb), self._real(dt),
+                   ctypes.c_int(n))
+        return xb.astype(float)
+
+    def trim(self, mode: int, altitude: float, airspeed: float, gamma: float = 0.0,
+             turn_rate: float = 0.0, heading: float = 0.0, x: Any = None, u: Any = None,
+             warm_start: bool = False, p: Any = None, max_iter: int = 0,
+             tol: float = 0.0) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+        """``<m>_trim``: returns x, u and {status, iterations, residual}."""
+        if self._trim is None:
+            raise CodegenError("the library was generated without the on-board trim")
+        m = self.model
+        r = self._real
+
+        class Request(ctypes.Structure):
+            _fields_ = [("mode", ctypes.c_int), ("altitude", r), ("airspeed", r), ("gamma", r),
+                        ("turn_rate", r), ("heading", r), ("p", ctypes.POINTER(r)),
+                        ("warm_start", ctypes.c_int), ("max_iter", ctypes.c_int), ("tol", r)]
+
+        class Info(ctypes.Structure):
+            _fields_ = [("status", ctypes.c_int), ("iterations", ctypes.c_int),
+                        ("residual", r)]
+
+        pb = self._params(p)
+        req = Request(mode, altitude, airspeed, gamma, turn_rate, heading, self._ptr(pb),
+                      int(warm_start), max_iter, tol)
+        xb = self._buf(np.zeros(m.nx) if x is None else x, m.nx).copy()
+        ub = self._buf(np.zeros(m.nu) if u is None else u, m.nu).copy()
+        info = Info()
+        self._trim(ctypes.byref(req), self._ptr(xb), self._ptr(ub), ctypes.byref(info))
+        return xb.astype(float), ub.astype(float), {
+            "status": info.status, "iterations": info.iterations, "residual": info.residual}
+
+
+def compile_library(lib: GeneratedLibrary, flags: tuple[str, ...] = ("-O2",)) -> CLibrary:
+    """Build ``lib`` as a shared library and load it with ctypes."""
+    cc = _compiler()
+    path = lib.folder / f"lib{lib.prefix}.so"
+    _run([cc, "-std=c99", "-shared", "-fPIC", *flags, f"{lib.prefix}.c",
+          f"{lib.prefix}_kernels.c", "-lm", "-o", path.name], lib.folder)
+    return CLibrary(lib, path)
