@@ -18,6 +18,7 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q
+	$(MAKE) -C codegen test PYTHON=$(abspath $(BIN))/python
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

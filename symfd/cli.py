@@ -352,11 +352,39 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     model = build_cli_model(args)
     rep = analyze(model, _reference_spec(args), solver=args.solver)
+    if not args.no_c and model.meta.get("earth") == "flat":
+        from symfd.report import c_library_section
+
+        rep.extra["c_library"] = c_library_section(rep, Path(args.out) / "c")
+        print(rep.extra["c_library"]["summary"])
     paths = write_report(rep, args.out, figures=not args.no_figures)
     print(f"Eigenmotions of {model.name} at "
           + ", ".join(f"{k}={v}" for k, v in _display_condition(rep.trim.condition())))
     print(mode_text(rep))
     print(f"report: {paths['markdown']} and {paths['json']}")
+    return 0
+
+
+# ----------------------------------------------------------------- codegen
+
+def cmd_codegen(args: argparse.Namespace) -> int:
+    """Generate the C library (and with --build, compile it strictly and self-test it)."""
+    from symfd.codegen import build, generate
+    from symfd.eom import build_model
+
+    model = build_model(args.aircraft, attitude=args.attitude)
+    lib = generate(model, args.out, prefix=args.prefix,
+                   real="float" if args.float else "double", trim=not args.no_trim,
+                   substeps=args.substeps)
+    print(f"generated {lib.prefix} ({lib.real}) in {lib.folder}: "
+          + ", ".join(sorted(p.name for p in lib.files.values())))
+    print(f"model hash {lib.model_hash}; static work buffers {lib.work_bytes} bytes")
+    if args.build:
+        result = build(lib)
+        print(f"built lib{lib.prefix}.a warning-free ({result['text_bytes']} bytes of code); "
+              f"heap symbols: {', '.join(result['heap_symbols']) or 'none'}")
+        print(result["selftest"].splitlines()[-1])
+        return 0 if result["selftest_ok"] and not result["heap_symbols"] else 1
     return 0
 
 
@@ -435,6 +463,22 @@ def build_parser() -> argparse.ArgumentParser:
     report_p.add_argument("--out", default="out/report", metavar="DIR",
                           help="output folder (default: out/report)")
     report_p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    report_p.add_argument("--no-c", action="store_true",
+                          help="skip generating and self-testing the C library")
+
+    cg = sub.add_parser("codegen", help="generate the C library of an aircraft model",
+                        description=cmd_codegen.__doc__)
+    cg.add_argument("aircraft", help="built-in aircraft name (e.g. bizjet) or a TOML file")
+    cg.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    cg.add_argument("--prefix", metavar="NAME", help="C name prefix (default: the model name)")
+    cg.add_argument("--float", action="store_true", help="single precision")
+    cg.add_argument("--attitude", choices=("euler", "quaternion"), default="euler")
+    cg.add_argument("--no-trim", action="store_true", help="leave out the on-board trim")
+    cg.add_argument("--substeps", type=int, default=1, metavar="N",
+                    help="RK4 sub-steps per step (default 1)")
+    cg.add_argument("--build", action="store_true",
+                    help="compile with strict flags and run the self-test")
+    cg.set_defaults(func=cmd_codegen)
     return parser
 
 

@@ -41,11 +41,13 @@ class ModeReport:
 
     def to_dict(self) -> dict[str, Any]:
         """``{"trim", "modes", "A", "B", "states", "inputs", "coupling"}`` (SI units)."""
+        extra = {k: ({kk: vv for kk, vv in v.items() if kk != "markdown"}
+                     if isinstance(v, dict) else v) for k, v in self.extra.items()}
         return {"trim": json.loads(self.trim.to_json()),
                 "modes": [_mode_dict(m) for m in self.modes],
                 "A": self.linear.A.tolist(), "B": self.linear.B.tolist(),
                 "states": list(self.linear.states), "inputs": list(self.linear.inputs),
-                "coupling": dict(self.coupling), **self.extra}
+                "coupling": dict(self.coupling), **extra}
 
 
 def _mode_dict(m: Mode) -> dict[str, Any]:
@@ -201,8 +203,8 @@ def report_markdown(rep: ModeReport, folder: Path) -> str:
     ]
     for key, path in rep.figures.items():
         parts += [f"### {key.replace('_', ' ')}", "", f"![{key}]({path.relative_to(folder)})", ""]
-    for section in rep.extra.get("markdown_sections", []):
-        parts += [section, ""]
+    if "c_library" in rep.extra:
+        parts += [rep.extra["c_library"]["markdown"], ""]
     return "\n".join(parts)
 
 
@@ -218,9 +220,53 @@ def write_report(rep: ModeReport, out_dir: str | Path, figures: bool = True,
     md.write_text(report_markdown(rep, folder))
     data = rep.to_dict()
     data["figures"] = {k: str(v.relative_to(folder)) for k, v in rep.figures.items()}
-    data.pop("markdown_sections", None)
     js.write_text(json.dumps(data, indent=2))
     return {"markdown": md, "json": js, **rep.figures}
+
+
+def c_library_section(rep: ModeReport, folder: Path) -> dict[str, Any]:
+    """Generate the model's C library into ``folder``, build it strictly, self-test and time it."""
+    import time
+
+    import casadi as ca
+
+    from symfd.codegen import benchmark, build, generate
+
+    lib = generate(rep.model, folder)
+    built = build(lib)
+    timings = benchmark(lib) if built["selftest_ok"] else {}
+    x, u, p = (ca.DM(v) for v in (rep.trim.x, rep.trim.u, rep.trim.p))
+    n = 2000
+    start = time.perf_counter()
+    for _ in range(n):
+        rep.model.f(x, u, p)
+    vm = (time.perf_counter() - start) / n
+    selftest = built["selftest"].splitlines()[-1] if built["selftest"] else "no output"
+    status = "passed" if built["selftest_ok"] and not built["heap_symbols"] else "FAILED"
+    us = {k[:-2]: v * 1e6 for k, v in timings.items() if k.endswith("_s")}
+    iters = {k[:-11]: int(v) for k, v in timings.items() if k.endswith("_iterations")}
+    rows = [f"| {k} | {v:.3g} | " + (f"{iters[k]} SQP iterations" if k in iters else "")
+            + " |" for k, v in us.items()]
+    markdown = "\n".join([
+        "## Generated C library", "",
+        f"`{lib.folder}`: `{lib.prefix}.h`, `{lib.prefix}.c`, kernels, Makefile, "
+        f"CMakeLists.txt, README.md. Model hash `{lib.model_hash}`.", "",
+        f"Built with `-std=c99 -O2 -Wall -Wextra -Werror -pedantic`: warning-free; heap symbols: "
+        f"{', '.join(built['heap_symbols']) or 'none'}; {built['text_bytes']} bytes of code, "
+        f"{lib.work_bytes} bytes of static work buffers.", "",
+        f"Self-test against the symbolic model: {selftest} ({status}).", "",
+        "| C function | time per call [us] | |", "|---|---|---|", *rows, "",
+        f"For comparison, the CasADi virtual machine evaluates the dynamics in {vm * 1e6:.3g} us "
+        f"per call from Python ({vm / timings['dynamics_s']:.0f} x the C time)."
+        if timings else "", ""])
+    summary = (f"C library {lib.prefix}: self-test {status} ({selftest}); per call: dynamics "
+               f"{us.get('dynamics', float('nan')):.3g} us, trim "
+               f"{us.get('trim_cold', float('nan')):.3g} us (cold)")
+    return {"prefix": lib.prefix, "folder": str(lib.folder), "selftest": selftest,
+            "selftest_ok": built["selftest_ok"], "heap_symbols": built["heap_symbols"],
+            "text_bytes": built["text_bytes"], "work_bytes": lib.work_bytes,
+            "time_per_call_s": timings, "casadi_vm_dynamics_s": vm, "summary": summary,
+            "markdown": markdown}
 
 
 def report(model: Any, spec: TrimSpec, out_dir: str | Path, figures: bool = True,

@@ -120,3 +120,12 @@ def test_simulate_unknown_perturbed_state(capsys):
     code, _, err = run(capsys, "simulate", "bizjet", "--altitude", "3050", "--airspeed", "102",
                        "--perturb", "alpha=0.1")
     assert code == 2 and "unknown state 'alpha'" in err
+
+
+def test_codegen_command_generates_and_builds(capsys, tmp_path):
+    code, out, _ = run(capsys, "codegen", "bizjet", "--out", str(tmp_path), "--prefix", "jet",
+                       "--no-trim", "--build")
+    assert code == 0
+    assert "jet.h" in out and "heap symbols: none" in out and "0 failed" in out
+    header = (tmp_path / "jet.h").read_text()
+    assert "#define JET_X_THETA 10" in header and "jet_trim" not in header

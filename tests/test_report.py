@@ -61,9 +61,22 @@ def test_modes_command_json_and_state_subset(capsys):
 
 
 def test_report_command_uses_the_reference_condition(capsys, tmp_path):
-    assert main(["report", "bizjet", "--out", str(tmp_path), "--no-figures"]) == 0
+    assert main(["report", "bizjet", "--out", str(tmp_path), "--no-figures", "--no-c"]) == 0
     out = capsys.readouterr().out
     assert "altitude=3050, airspeed=102" in out
     for name in ("short_period", "phugoid", "dutch_roll", "roll", "spiral"):
         assert name in out
     assert (tmp_path / "report.md").exists() and (tmp_path / "report.json").exists()
+
+
+def test_report_generates_builds_and_self_tests_the_c_library(capsys, tmp_path):
+    assert main(["report", "bizjet", "--out", str(tmp_path), "--no-figures"]) == 0
+    out = capsys.readouterr().out
+    assert "C library bizjet: self-test passed" in out
+    data = json.loads((tmp_path / "report.json").read_text())
+    c = data["c_library"]
+    assert c["selftest_ok"] is True and c["heap_symbols"] == []
+    assert c["time_per_call_s"]["dynamics_s"] < 1e-4  # C: microseconds at most
+    assert (tmp_path / "c" / "bizjet.h").exists() and (tmp_path / "c" / "libbizjet.a").exists()
+    md = (tmp_path / "report.md").read_text()
+    assert "## Generated C library" in md and "101 passed, 0 failed" in md

@@ -126,6 +126,11 @@ def default_trims(model: Any, real: str = "double") -> list[dict[str, Any]]:
     return cases
 
 
+def _reference_altitude(model: Any) -> float:
+    aircraft = model.meta.get("aircraft")
+    return float(dict(getattr(aircraft, "reference_condition", {})).get("altitude", 1000.0))
+
+
 def generate(model: Any, out_dir: str | Path, prefix: str | None = None, real: str = "double",
              trim: bool = True, substeps: int = 1, reference: bool = True) -> GeneratedLibrary:
     """Generate the C library of ``model`` into ``out_dir`` (see the module docstring)."""
@@ -144,7 +149,8 @@ def generate(model: Any, out_dir: str | Path, prefix: str | None = None, real: s
     written.update({src.name: src, hdr.name: hdr})
     for name, text in (
             (f"{prefix}.h", capi.header(model, prefix, real, model_hash, trim, substeps, sizes)),
-            (f"{prefix}.c", capi.source(model, prefix, real, sizes, modes)),
+            (f"{prefix}.c", capi.source(model, prefix, real, sizes, modes, _reference_altitude(
+                model))),
             (f"{prefix}_selftest.c", files.selftest(prefix, real)),
             ("Makefile", files.makefile(prefix)),
             ("CMakeLists.txt", files.cmakelists(prefix)),
@@ -192,6 +198,22 @@ def build(lib: GeneratedLibrary, flags: tuple[str, ...] = STRICT_FLAGS) -> dict[
                           capture_output=True, text=True)
     return {"compiler_output": out, "heap_symbols": heap, "text_bytes": sizes,
             "selftest": proc.stdout.strip(), "selftest_ok": proc.returncode == 0}
+
+
+def benchmark(lib: GeneratedLibrary) -> dict[str, float]:
+    """Seconds per call of each C function, from the self-test's ``--bench`` mode."""
+    proc = subprocess.run([f"./{lib.prefix}_selftest", f"{lib.prefix}_reference.txt",
+                           "--bench"], cwd=lib.folder, capture_output=True, text=True)
+    out: dict[str, float] = {}
+    for line in proc.stdout.splitlines():
+        parts = line.split()
+        if parts and parts[0] == "bench":
+            out[parts[1]] = float(parts[2])
+            if len(parts) > 4:
+                out[parts[1].replace("_s", "_iterations")] = float(parts[4])
+    if not out:
+        raise CodegenError(f"{lib.prefix}_selftest --bench printed no timings:\n{proc.stdout}")
+    return out
 
 
 def heap_symbols(archive: Path) -> list[str]:

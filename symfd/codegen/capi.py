@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from symfd import __version__
-from symfd.codegen.kernels import HELD_KINDS, TARGET_KINDS, TrimMode
+from symfd.codegen.kernels import GUESS_KINDS, HELD_KINDS, TARGET_KINDS, TrimMode
 
 RETURN_CODES = (
     ("OK", 0, "success (trim: converged)"),
@@ -99,7 +99,7 @@ def header(model: Any, prefix: str, real: str, model_hash: str, trim: bool,
         "",
         "   Memory and threads: no heap. Every function works in static, fixed-size",
         "   buffers, so the library is NOT reentrant: call it from one thread at a",
-        f"   time (or generate one copy per thread with --prefix). Work memory: see",
+        "   time (or generate one copy per thread with --prefix). Work memory: see",
         f"   {P}_WORK_BYTES. */", "",
         "#ifdef __cplusplus", 'extern "C" {', "#endif", "",
         f"typedef {real} {prefix}_real;", "",
@@ -120,10 +120,10 @@ def header(model: Any, prefix: str, real: str, model_hash: str, trim: bool,
         "/* outputs y */", *_index_macros(prefix, "Y", model.outputs.variables), "",
         "/* return codes */",
         *[f"#define {P}_{n} {v}  /* {d} */" for n, v, d in RETURN_CODES], "",
-        f"/* xdot = f(x, u, p): the state derivative */",
+        "/* xdot = f(x, u, p): the state derivative */",
         f"int {prefix}_dynamics(const {prefix}_real *x, const {prefix}_real *u,",
         f"    const {prefix}_real *p, {prefix}_real *xdot);", "",
-        f"/* y = h(x, u, p): the outputs */",
+        "/* y = h(x, u, p): the outputs */",
         f"int {prefix}_outputs(const {prefix}_real *x, const {prefix}_real *u,",
         f"    const {prefix}_real *p, {prefix}_real *y);", "",
         f"/* A = df/dx ({P}_NX x {P}_NX), B = df/du ({P}_NX x {P}_NU), column-major, exact */",
@@ -141,7 +141,7 @@ def header(model: Any, prefix: str, real: str, model_hash: str, trim: bool,
     if trim:
         lines += [
             "/* on-board trim (CasADi sqpmethod + qrqp on symfd's trim NLP) */",
-            f"#define {P}_TRIM_LEVEL 0  /* straight wings-level flight at gamma (level or climb) */",
+            f"#define {P}_TRIM_LEVEL 0  /* straight wings-level flight at gamma */",
             f"#define {P}_TRIM_TURN 1   /* steady coordinated turn (zero lateral specific "
             "force) at turn_rate */",
             "typedef struct {",
@@ -161,7 +161,7 @@ def header(model: Any, prefix: str, real: str, model_hash: str, trim: bool,
             "  int iterations;          /* SQP iterations taken */",
             f"  {prefix}_real residual;   /* max |scaled equation residual| and limit violation */",
             f"}} {prefix}_trim_info;", "",
-            f"/* a request with defaults: level flight, p = NULL, cold start */",
+            "/* a request with defaults: level flight, p = NULL, cold start */",
             f"void {prefix}_trim_default_request({prefix}_trim_request *req);", "",
             "/* Trim: on return x and u hold the trimmed state and inputs. Inputs that are",
             "   not trim effectors are held at the values u has on entry. */",
@@ -180,21 +180,22 @@ def _mode_tables(mode: TrimMode, prefix: str, real: str) -> str:
         _array(real, f"{n}_lbx", mode.lbx, real), _array(real, f"{n}_ubx", mode.ubx, real),
         _array(real, f"{n}_lbg", mode.lbg, real), _array(real, f"{n}_ubg", mode.ubg, real),
         _array(real, f"{n}_guess", mode.guess, real),
-        _array("int", f"{n}_speed_scaled", mode.speed_scaled),
+        _array("int", f"{n}_guess_kind", mode.guess_kind),
         _array("int", f"{n}_held_index", mode.held_index),
         _array("int", f"{n}_held_kind", mode.held_kind),
         _array("int", f"{n}_held_input", mode.held_input),
         _array("int", f"{n}_target_kind", mode.target_kind),
         f"static const trim_mode {n}_mode = {{{len(mode.free_index)}, {len(mode.held_index)}, "
         f"{pb.n_eq}, {len(mode.lbg)}, {n}_free_index, {n}_var_scale, {n}_lbx, {n}_ubx, "
-        f"{n}_lbg, {n}_ubg, {n}_guess, {n}_speed_scaled, {_num(mode.reference_speed, real)}, "
+        f"{n}_lbg, {n}_ubg, {n}_guess, {n}_guess_kind, {_num(mode.reference_speed, real)}, "
+        f"{_num(mode.reference_rate, real)}, "
         f"{n}_held_index, {n}_held_kind, {n}_held_input, {n}_target_kind, "
         f"{prefix}_k_trim_{n}}};",
     ])
 
 
 def source(model: Any, prefix: str, real: str, sizes: dict[str, int],
-           modes: Sequence[TrimMode]) -> str:
+           modes: Sequence[TrimMode], reference_altitude: float = 0.0) -> str:
     """The text of ``<prefix>.c``."""
     P = prefix.upper()
     r = f"{prefix}_real"
@@ -236,7 +237,7 @@ def source(model: Any, prefix: str, real: str, sizes: dict[str, int],
         "  work_arg[0] = x; work_arg[1] = u; work_arg[2] = params(p); work_arg[3] = &dt;",
         "  work_res[0] = next;",
         f"  if ({prefix}_k_step(work_arg, work_res, work_iw, work_w, 0)) return {P}_ERR_EVAL;",
-        f"  memcpy(x, next, sizeof next);", f"  return {P}_OK;", "}", "",
+        "  memcpy(x, next, sizeof next);", f"  return {P}_OK;", "}", "",
         f"int {prefix}_step_n({r} *x, const {r} *u, const {r} *p, {r} dt, int n) {{",
         "  int i, status;", f"  if (n < 1) return {P}_ERR_ARG;",
         "  for (i = 0; i < n; ++i) {",
@@ -244,17 +245,18 @@ def source(model: Any, prefix: str, real: str, sizes: dict[str, int],
         f"    if (status != {P}_OK) return status;", "  }", f"  return {P}_OK;", "}", "",
     ]
     if modes:
-        parts += [_trim_source(model, prefix, real, modes, nfree, ng, npar)]
+        parts += [_trim_source(model, prefix, real, modes, nfree, ng, npar, reference_altitude)]
     return "\n".join(parts)
 
 
 def _trim_source(model: Any, prefix: str, real: str, modes: Sequence[TrimMode], nfree: int,
-                 ng: int, npar: int) -> str:
+                 ng: int, npar: int, reference_altitude: float) -> str:
     P = prefix.upper()
     r = f"{prefix}_real"
     tol = "1e-4" if real == "float" else "1e-10"
     kinds = "\n".join(f"#define HELD_{k.upper()} {v}" for k, v in HELD_KINDS.items())
     targets = "\n".join(f"#define TARGET_{k.upper()} {v}" for k, v in TARGET_KINDS.items())
+    targets += "\n" + "\n".join(f"#define GUESS_{k.upper()} {v}" for k, v in GUESS_KINDS.items())
     return "\n".join([
         kinds, targets,
         f"#define {P}_TRIM_MAX_ITER 50", f"#define {P}_TRIM_TOL {tol}", "",
@@ -263,13 +265,14 @@ def _trim_source(model: Any, prefix: str, real: str, modes: Sequence[TrimMode], 
         "typedef struct {",
         "  int nf, nh, neq, ng;",
         f"  const int *free_index; const {r} *var_scale, *lbx, *ubx, *lbg, *ubg, *guess;",
-        f"  const int *speed_scaled; {r} reference_speed;",
+        f"  const int *guess_kind; {r} reference_speed, reference_rate;",
         "  const int *held_index, *held_kind, *held_input, *target_kind;",
         "  sqp_kernel kernel;", "} trim_mode;", "",
         *[_mode_tables(m, prefix, real) for m in modes], "",
         f"void {prefix}_trim_default_request({prefix}_trim_request *req) {{",
         "  if (!req) return;", "  memset(req, 0, sizeof *req);",
         f"  req->mode = {P}_TRIM_LEVEL;", f"  req->airspeed = ({r}){modes[0].reference_speed!r};",
+        f"  req->altitude = ({r}){reference_altitude!r};",
         "}", "",
         f"static {r} held_value(const trim_mode *m, int i, const {prefix}_trim_request *req,",
         f"                        const {r} *u) {{",
@@ -287,6 +290,17 @@ def _trim_source(model: Any, prefix: str, real: str, modes: Sequence[TrimMode], 
         "    case TARGET_HEADING: return req->heading;",
         "    default: return 0;", "  }", "}", "",
         f"static {r} absr({r} v) {{ return v < 0 ? -v : v; }}", "",
+        "/* cold start: the reference trim, its speeds scaled to the requested airspeed, its",
+        "   lateral variables mirrored and its body rates scaled for another turn rate */",
+        f"static {r} guess_factor(const trim_mode *m, int i, const {prefix}_trim_request *req)"
+        " {",
+        f"  {r} ratio = m->reference_rate != 0 ? req->turn_rate / m->reference_rate : 1;",
+        "  switch (m->guess_kind[i]) {",
+        "    case GUESS_SPEED: return req->airspeed / m->reference_speed;",
+        "    case GUESS_MIRROR: return ratio < 0 ? -1 : 1;",
+        "    case GUESS_RATE: return ratio;",
+        "    case GUESS_ABS_RATE: return absr(ratio);",
+        "    default: return 1;", "  }", "}", "",
         f"static int solve_mode(const trim_mode *m, const {prefix}_trim_request *req, {r} *x,",
         f"                      {r} *u, {prefix}_trim_info *info) {{",
         f"  static casadi_real z[{nfree}], z_new[{nfree}], lam_x[{nfree}], lam_x_new[{nfree}];",
@@ -305,7 +319,7 @@ def _trim_source(model: Any, prefix: str, real: str, modes: Sequence[TrimMode], 
         f"  for (i = 0; i < {P}_NU; ++i) xu[{P}_NX + i] = u[i];",
         "  for (i = 0; i < m->nf; ++i) {",
         "    z[i] = req->warm_start ? xu[m->free_index[i]] / m->var_scale[i]",
-        "         : m->guess[i] * (m->speed_scaled[i] ? req->airspeed / m->reference_speed : 1);",
+        "                           : m->guess[i] * guess_factor(m, i, req);",
         "    lam_x[i] = 0;", "  }",
         "  for (i = 0; i < m->ng; ++i) lam_g[i] = 0;",
         "  for (it = 0; it < max_iter; ++it) {",

@@ -17,12 +17,14 @@ import numpy as np
 
 from symfd import __version__
 
-SELFTEST = r"""/* @P@ self-test: compares every function with reference vectors from symfd. */
+SELFTEST = r"""/* @P@ self-test: compares every function with reference vectors from symfd.
+   With --bench as the last argument it also times each function (clock(), median of 5). */
 #include "@p@.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define NX @P@_NX
 #define NU @P@_NU
@@ -51,6 +53,29 @@ static void check(const char *what, int index, double err, double tol) {
   }
 }
 
+static double seconds_per_call(int which, long n, const @p@_real *x0, const @p@_real *u) {
+  static @p@_real x[NX], out[NX * NX], out2[NX * NU], y[NY];
+  double best[5], t;
+  clock_t start;
+  long i;
+  int r, j, k;
+  for (r = 0; r < 5; ++r) {
+    memcpy(x, x0, sizeof x);
+    start = clock();
+    for (i = 0; i < n; ++i) {
+      if (which == 0) @p@_dynamics(x, u, NULL, out);
+      else if (which == 1) @p@_outputs(x, u, NULL, y);
+      else if (which == 2) @p@_linearize(x, u, NULL, out, out2);
+      else @p@_step(x, u, NULL, (@p@_real)0.01);
+    }
+    best[r] = (double)(clock() - start) / CLOCKS_PER_SEC / (double)n;
+  }
+  for (j = 1; j < 5; ++j) for (k = j; k > 0 && best[k - 1] > best[k]; --k) {
+    t = best[k]; best[k] = best[k - 1]; best[k - 1] = t;
+  }
+  return best[2];
+}
+
 static int read_vec(FILE *f, double *v, int n) {
   int i;
   for (i = 0; i < n; ++i) if (fscanf(f, "%lf", &v[i]) != 1) return 0;
@@ -69,7 +94,11 @@ int main(int argc, char **argv) {
   double dt, tol = argc > 2 ? atof(argv[2]) : @TOL@;
   double trim_tol = argc > 3 ? atof(argv[3]) : @TRIMTOL@;
   int n, i, k, nx, nu, np, ny, ntrim;
-  FILE *f = fopen(argc > 1 ? argv[1] : "@p@_reference.txt", "r");
+  int bench = argc > 1 && strcmp(argv[argc - 1], "--bench") == 0;
+  static @p@_real bx[NX], bu[NU];
+  FILE *f;
+  if (bench) --argc;
+  f = fopen(argc > 1 ? argv[1] : "@p@_reference.txt", "r");
   if (!f) { printf("cannot open the reference file\n"); return 2; }
   if (fscanf(f, "%d %d %d %d %d", &nx, &nu, &np, &ny, &n) != 5 || nx != NX || nu != NU ||
       np != NP || ny != NY) { printf("reference file does not match @p@.h\n"); return 2; }
@@ -80,6 +109,7 @@ int main(int argc, char **argv) {
       printf("reference file truncated at case %d\n", k); return 2;
     }
     to_real(x, rx, NX); to_real(u, ru, NU); to_real(p, rp, NP);
+    if (k == 0) { memcpy(bx, rx, sizeof bx); memcpy(bu, ru, sizeof bu); }
     check("dynamics status", k, @p@_dynamics(rx, ru, rp, out) == @P@_OK ? 0 : 1, 0);
     check("dynamics", k, rel_error(out, xdot, NX), tol);
     check("outputs status", k, @p@_outputs(rx, ru, rp, out) == @P@_OK ? 0 : 1, 0);
@@ -139,8 +169,45 @@ int main(int argc, char **argv) {
     check("trim rejects NULL", 0, @p@_trim(NULL, rx, ru, NULL) == @P@_ERR_NULL ? 0 : 1, 0);
   }
 #endif
+  if (bench) {
+    printf("bench dynamics_s %.6e\n", seconds_per_call(0, 200000L, bx, bu));
+    printf("bench outputs_s %.6e\n", seconds_per_call(1, 200000L, bx, bu));
+    printf("bench linearize_s %.6e\n", seconds_per_call(2, 50000L, bx, bu));
+    printf("bench step_s %.6e\n", seconds_per_call(3, 50000L, bx, bu));
+#ifdef @P@_TRIM_LEVEL
+    {
+      @p@_trim_request req;
+      @p@_trim_info info;
+      clock_t start;
+      long i2, nt = 2000L;
+      @p@_trim_default_request(&req);
+      req.airspeed = req.airspeed * 1.2f;  /* cold: 20 % off the stored reference trim */
+      memcpy(rx, bx, sizeof rx); memcpy(ru, bu, sizeof ru);
+      for (i = 0; i < NU; ++i) ru[i] = 0;
+      start = clock();
+      for (i2 = 0; i2 < nt; ++i2) {
+        for (i = 0; i < NU; ++i) ru[i] = 0;
+        @p@_trim(&req, rx, ru, &info);
+      }
+      printf("bench trim_cold_s %.6e iterations %d\n",
+             (double)(clock() - start) / CLOCKS_PER_SEC / (double)nt, info.iterations);
+      req.warm_start = 1;
+      req.airspeed = req.airspeed * 1.02f;
+      @p@_trim(&req, rx, ru, &info);
+      req.airspeed = req.airspeed / 1.02f;
+      start = clock();
+      for (i2 = 0; i2 < nt; ++i2) {
+        req.airspeed = (i2 % 2) ? req.airspeed * 1.02f : req.airspeed / 1.02f;
+        @p@_trim(&req, rx, ru, &info);
+      }
+      printf("bench trim_warm_s %.6e iterations %d\n",
+             (double)(clock() - start) / CLOCKS_PER_SEC / (double)nt, info.iterations);
+    }
+#endif
+  }
   check("dynamics rejects NULL", 0, @p@_dynamics(NULL, ru, rp, out) == @P@_ERR_NULL ? 0 : 1, 0);
   check("step_n rejects n < 1", 0, @p@_step_n(rx, ru, rp, 0.1f, 0) == @P@_ERR_ARG ? 0 : 1, 0);
+  (void)i; (void)trim_tol; (void)tx; (void)tu; (void)target;  /* used only with the trim */
   fclose(f);
   printf("@p@ self-test: %d passed, %d failed\n", checks - failures, failures);
   return failures ? 1 : 0;
@@ -191,7 +258,8 @@ def reference_vectors(model: Any, points: Sequence[tuple[np.ndarray, np.ndarray]
 
 def makefile(prefix: str) -> str:
     """A Makefile for the static library and the self-test."""
-    return f"""# {prefix}: generated by symfd {__version__}. `make test` builds and runs the self-test.
+    return f"""# {prefix}: generated by symfd {__version__}.
+# `make` builds lib{prefix}.a and the self-test; `make test` runs it.
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
 AR ?= ar

@@ -32,6 +32,9 @@ SQP_OPTIONS = {
 """One SQP iteration per call: the C wrapper loops, counts and tests convergence."""
 
 HELD_KINDS = {"zero": 0, "minus_altitude": 1, "heading": 2, "input": 3, "bank": 4}
+GUESS_KINDS = {"fixed": 0, "speed": 1, "mirror": 2, "rate": 3, "abs_rate": 4}
+LATERAL = ("v", "phi", "psi", "e1", "e3", "h12", "h13", "h21", "h31", "aileron", "rudder",
+           "spoiler")
 TARGET_KINDS = {"zero": 0, "airspeed": 1, "gamma": 2, "turn_rate": 3, "heading": 4,
                 "bank": 5}
 
@@ -50,8 +53,10 @@ class TrimMode:
         and for held inputs the input index
     target_kind : per equation, what its right-hand side is
     guess : the reference trim's free variables (scaled) for cold starts
-    speed_scaled : 1 for free velocity states (scaled with V / V_ref in the guess)
-    reference_speed : V_ref [m/s] of the guess
+    guess_kind : how each guess entry follows the request (GUESS_KINDS): velocity states
+        with V / V_ref, lateral variables mirrored for a turn the other way, body rates with
+        the turn-rate ratio
+    reference_speed, reference_rate : V_ref [m/s] and turn rate [rad/s] of the guess
     """
 
     name: str
@@ -63,8 +68,9 @@ class TrimMode:
     held_input: list[int]
     target_kind: list[int]
     guess: np.ndarray
-    speed_scaled: list[int]
+    guess_kind: list[int]
     reference_speed: float
+    reference_rate: float
     lbx: np.ndarray = field(default_factory=lambda: np.zeros(0))
     ubx: np.ndarray = field(default_factory=lambda: np.zeros(0))
     lbg: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -92,6 +98,18 @@ def _held_kind(name: str, model: Any) -> tuple[int, int]:
         return HELD_KINDS["input"], model.inputs.index(name)
     return {"z": (HELD_KINDS["minus_altitude"], -1), "psi": (HELD_KINDS["heading"], -1),
             "phi": (HELD_KINDS["bank"], -1)}.get(name, (HELD_KINDS["zero"], -1))
+
+
+def _guess_kind(name: str) -> int:
+    if name in ("u", "w"):
+        return GUESS_KINDS["speed"]
+    if name in ("p", "r"):
+        return GUESS_KINDS["rate"]
+    if name == "q":
+        return GUESS_KINDS["abs_rate"]
+    if name in LATERAL:
+        return GUESS_KINDS["mirror"]
+    return GUESS_KINDS["fixed"]
 
 
 def trim_modes(model: Any, prefix: str) -> list[TrimMode]:
@@ -122,8 +140,9 @@ def trim_modes(model: Any, prefix: str) -> list[TrimMode]:
             held_index=[names.index(n) for n in st.fixed], held_kind=[h[0] for h in held],
             held_input=[h[1] for h in held], target_kind=targets,
             guess=guess / problem.var_scale,
-            speed_scaled=[1 if n in ("u", "v", "w") else 0 for n in st.free],
-            reference_speed=float(airspeed), lbx=problem.lbx, ubx=problem.ubx,
+            guess_kind=[_guess_kind(n) for n in st.free],
+            reference_speed=float(airspeed), reference_rate=float(spec.turn_rate or 0.0),
+            lbx=problem.lbx, ubx=problem.ubx,
             lbg=problem.lbg, ubg=problem.ubg))
     return modes
 
