@@ -25,9 +25,10 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
+from table_model import table_aircraft  # noqa: E402
+
 from symfd.codegen import STRICT_FLAGS, build, generate  # noqa: E402
 from symfd.eom import build_model, flat_earth_model  # noqa: E402
-from table_model import table_aircraft  # noqa: E402
 
 CASES = (
     ("bizjet", lambda: build_model("bizjet"), "double"),
