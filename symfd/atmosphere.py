@@ -31,6 +31,7 @@ import numpy as np
 
 from symfd import backend as bk
 from symfd.backend import Scalar
+from symfd.constants import STANDARD_GRAVITY
 from symfd.errors import AtmosphereError
 
 __all__ = [
@@ -55,7 +56,7 @@ __all__ = [
 # --- US76 constants (NOAA-S/T 76-1562, Part 1, Table 2 and section 1.2) -----------------------
 R0: float = 6356766.0
 """Effective Earth radius for the geopotential conversion, r0 [m]."""
-G0: float = 9.80665
+G0: float = STANDARD_GRAVITY
 """Sea-level standard acceleration of gravity, g0' [m/s^2] (US76 uses m'/s^2, m' = gpm)."""
 R_STAR: float = 8.31432
 """Universal gas constant, R* [J/(mol K)]."""

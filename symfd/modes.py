@@ -60,7 +60,7 @@ RATE_STATES = ("p", "q", "r")
 VELOCITY_STATES = ("u", "v", "w", "V", "airspeed", "V_N", "V_E", "V_D", "speed")
 POSITION_STATES = ("x", "y", "z", "h", "R")
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
-STANDARD_GRAVITY = 9.80665
+from symfd.constants import STANDARD_GRAVITY  # noqa: E402
 
 
 @dataclass
@@ -211,6 +211,11 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
     v0 = _reference_speed(a, states) if reference_speed is None else float(reference_speed)
     if v0 <= 0:
         raise ModelError(f"reference_speed = {v0!r}: expected a positive speed [m/s]")
+    rate_matrix = None
+    if attitude is not None and all(s in states for s in ("phi", "theta", "psi")):
+        from symfd.attitude import euler_rate_matrix
+
+        rate_matrix = np.asarray(euler_rate_matrix(*attitude), dtype=float)
     lam, vecs = np.linalg.eig(a)
     scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
     modes: list[Mode] = []
@@ -228,7 +233,7 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
         li = lam[i] if lam[i].imag >= 0 else np.conj(lam[i])
         vi = vecs[:, i] if lam[i].imag >= 0 else np.conj(vecs[:, i])
         modes.append(_mode(li, vi, pair is not None, states, units, v0, scale, zero_tol,
-                           attitude))
+                           rate_matrix))
     _break_ties(modes)
     return modes
 
@@ -244,28 +249,26 @@ def _conjugate(lam: np.ndarray, used: np.ndarray, i: int) -> int | None:
 
 
 def _body_attitude(vec: np.ndarray, states: Sequence[str], units: dict[str, str],
-                   attitude: tuple[float, float] | None) -> np.ndarray:
+                   rate_matrix: np.ndarray | None) -> np.ndarray:
     """The eigenvector with Euler-angle components replaced by body-axis small rotations."""
-    if attitude is None or not all(s in states for s in ("phi", "theta", "psi")):
+    if rate_matrix is None:
         return vec
-    from symfd.attitude import euler_rate_matrix
-
     idx = [list(states).index(s) for s in ("phi", "theta", "psi")]
     to_rad = np.array([ANGLE_UNITS.get(units.get(states[i], "rad"), 1.0) for i in idx])
     out = vec.copy()
-    out[idx] = np.asarray(euler_rate_matrix(*attitude), dtype=float) @ (vec[idx] * to_rad)
+    out[idx] = rate_matrix @ (vec[idx] * to_rad)
     out[idx] /= to_rad
     return out
 
 
 def _mode(lam: complex, vec: np.ndarray, pair: bool, states: Sequence[str],
           units: dict[str, str], v0: float, scale: float, zero_tol: float,
-          attitude: tuple[float, float] | None = None) -> Mode:
+          rate_matrix: np.ndarray | None = None) -> Mode:
     neutral = abs(lam) <= zero_tol * scale
     scales = _scales(states, units, lam, v0)
     if neutral:  # rates and angles are not comparable at lambda = 0
         scales = np.where(scales == 0, 1.0, scales)
-    body = _body_attitude(vec, states, units, attitude)
+    body = _body_attitude(vec, states, units, rate_matrix)
     content = _content(body, states, scales, include_positions=neutral)
     dimensionless = body * scales
     k = int(np.argmax(np.abs(dimensionless)))

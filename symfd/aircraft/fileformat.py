@@ -235,11 +235,16 @@ def _read_control(r: _Reader, data: Any, field: str) -> Control:
         r.fail(field, str(exc))
 
 
+def _read_named_list(r: _Reader, data: Any, section: str, read: Any) -> tuple[Any, ...]:
+    """The ``[[section]]`` tables read one by one, with unique names."""
+    items = r.array(data, section)
+    values = tuple(read(r, item, f"{section}[{i}]") for i, item in enumerate(items))
+    _check_unique(r, section, [v.name for v in values])
+    return values
+
+
 def _read_controls(r: _Reader, data: Any) -> tuple[Control, ...]:
-    items = r.array(data, "controls")
-    controls = tuple(_read_control(r, item, f"controls[{i}]") for i, item in enumerate(items))
-    _check_unique(r, "controls", [c.name for c in controls])
-    return controls
+    return _read_named_list(r, data, "controls", _read_control)
 
 
 def _check_unique(r: _Reader, field: str, names: list[str]) -> None:
@@ -265,10 +270,7 @@ def _read_setting(r: _Reader, data: Any, field: str) -> Setting:
 
 
 def _read_settings(r: _Reader, data: Any) -> tuple[Setting, ...]:
-    items = r.array(data, "settings")
-    settings = tuple(_read_setting(r, item, f"settings[{i}]") for i, item in enumerate(items))
-    _check_unique(r, "settings", [s.name for s in settings])
-    return settings
+    return _read_named_list(r, data, "settings", _read_setting)
 
 
 def _read_propulsion(r: _Reader, data: Any, controls: Sequence[Control]) -> ThrottleThrust:

@@ -24,6 +24,7 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import NamedTuple
 
+from symfd.constants import STANDARD_GRAVITY
 from symfd.errors import AircraftError
 
 __all__ = [
@@ -49,7 +50,7 @@ INCH: float = 0.0254
 """One international inch [m]."""
 LB: float = 0.45359237
 """One avoirdupois pound (mass) [kg]."""
-G_STANDARD: float = 9.80665
+G_STANDARD: float = STANDARD_GRAVITY
 """Standard acceleration of gravity [m/s^2], used in the definition of lbf."""
 LBF: float = LB * G_STANDARD
 """One pound-force [N] (= 4.4482216152605 N)."""

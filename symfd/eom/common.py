@@ -29,6 +29,11 @@ WIND_PARAMETERS = (
     Variable("wind_E", "m/s", "constant wind velocity, east component", "NED"),
     Variable("wind_D", "m/s", "constant wind velocity, down component", "NED"),
 )
+ROUND_EARTH_PARAMETERS = (
+    Variable("R_earth", "m", "Earth radius (altitude h = R - R_earth)"),
+    Variable("mu", "m^3/s^2", "gravitational parameter G m_t"),
+)
+RADIUS_STATE = Variable("R", "m", "distance of the c.m. from the Earth's centre")
 RATE_STATES = (
     Variable("p", "rad/s", "roll rate, body x component of the inertial angular velocity",
              "body"),

@@ -21,6 +21,7 @@ import numpy as np
 from symfd import airpath
 from symfd import backend as bk
 from symfd.atmosphere import Atmosphere, StandardAtmosphere1976
+from symfd.constants import EARTH_RADIUS
 from symfd.eom import common
 from symfd.eom.attitude_forms import EulerForm, attitude_form
 from symfd.eom.loads import (
@@ -117,7 +118,7 @@ def flat_earth_model(aircraft: Any, attitude: str = "euler",
         *common.coefficient_outputs(loads.coefficients),
     ])
 
-    defaults = [*common.mass_parameter_values(aircraft), STANDARD_GRAVITY, 6371000.0, 0, 0, 0]
+    defaults = [*common.mass_parameter_values(aircraft), STANDARD_GRAVITY, EARTH_RADIUS, 0, 0, 0]
     air_fun = ca.Function(f"{name}_air_check", [x, u, p], [air.airspeed, altitude],
                           ["x", "u", "p"], ["airspeed", "h"])
     checks = [common.mass_check(parameters), common.air_check(air_fun, atmosphere)]

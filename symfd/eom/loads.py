@@ -17,11 +17,9 @@ from symfd import airpath
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput
 from symfd.atmosphere import Atmosphere
+from symfd.constants import STANDARD_GRAVITY  # noqa: E402  (g0, for load factors)
 from symfd.frames import standard_frames
 from symfd.model import Variable
-
-STANDARD_GRAVITY = 9.80665
-"""g0 [m/s^2], used for load factors."""
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ import numpy as np
 
 from symfd import backend as bk
 from symfd.atmosphere import Atmosphere, StandardAtmosphere1976
+from symfd.constants import EARTH_MU, EARTH_RADIUS
 from symfd.eom import common
 from symfd.eom.flat_earth import _settings
 from symfd.eom.loads import (
@@ -29,20 +30,15 @@ from symfd.eom.loads import (
     load_factor_outputs,
 )
 from symfd.eom.rigid_body import solve_affine
-from symfd.eom.rotating_earth import EARTH_MU, EARTH_RADIUS
 from symfd.frames import T_y, standard_frames, vector_derivative
 from symfd.model import Model, Variable, VariableSet, symbols
 
 POINT_MASS_STATES = (
     Variable("V", "m/s", "speed relative to the Earth (no wind)"),
     Variable("gamma", "rad", "flight-path angle, positive up"),
-    Variable("R", "m", "distance from the Earth's centre"),
+    common.RADIUS_STATE,
 )
-POINT_MASS_PARAMETERS = (
-    Variable("mass", "kg", "aircraft mass m"),
-    Variable("R_earth", "m", "Earth radius (altitude h = R - R_earth)"),
-    Variable("mu", "m^3/s^2", "gravitational parameter G m_t"),
-)
+POINT_MASS_PARAMETERS = (common.MASS_PARAMETERS[0], *common.ROUND_EARTH_PARAMETERS)
 
 
 def point_mass_model(aircraft: Any, atmosphere: Atmosphere | None = None,

@@ -28,6 +28,7 @@ import numpy as np
 from symfd import airpath
 from symfd import backend as bk
 from symfd.atmosphere import Atmosphere, StandardAtmosphere1976
+from symfd.constants import EARTH_MU, EARTH_RADIUS, EARTH_RATE
 from symfd.eom import common
 from symfd.eom.attitude_forms import EulerForm
 from symfd.eom.flat_earth import _settings
@@ -35,13 +36,6 @@ from symfd.eom.loads import air_data_outputs, air_state, body_loads, load_factor
 from symfd.eom.rigid_body import rotational_dynamics, solve_affine
 from symfd.frames import point_acceleration, standard_frames, vector_derivative
 from symfd.model import Model, Variable, VariableSet, symbols
-
-EARTH_RATE = 7.2921159e-5
-"""Omega_t, the Earth's rotation rate [rad/s]."""
-EARTH_RADIUS = 6371000.0
-"""Mean Earth radius [m]."""
-EARTH_MU = 9.80665 * EARTH_RADIUS**2
-"""Gravitational parameter [m^3/s^2] giving g0 = 9.80665 m/s^2 at the mean radius."""
 
 VELOCITY_STATES = (
     Variable("V_N", "m/s", "velocity relative to the Earth, north component", "NED"),
@@ -51,12 +45,11 @@ VELOCITY_STATES = (
 POSITION_STATES = (
     Variable("delta", "rad", "geocentric latitude, positive north"),
     Variable("tau", "rad", "longitude, positive east"),
-    Variable("R", "m", "distance of the c.m. from the Earth's centre"),
+    common.RADIUS_STATE,
 )
 EARTH_PARAMETERS = (
     Variable("Omega_t", "rad/s", "Earth rotation rate"),
-    Variable("R_earth", "m", "Earth radius (altitude h = R - R_earth)"),
-    Variable("mu", "m^3/s^2", "gravitational parameter G m_t"),
+    *common.ROUND_EARTH_PARAMETERS,
 )
 
 
