@@ -240,7 +240,8 @@ def simulate(model: Model, x0: Any, u: Any = None, p: Any = None, t_final: float
     singular = next((i for i, e in enumerate(events) if e.name == "euler_singularity"), None)
     for k in range(n_steps):
         t0 = times[-1]
-        h = min(dt, t_final - t0)
+        t1 = t_final if k + 1 == n_steps else (k + 1) * dt  # no accumulated rounding
+        h = t1 - t0
         uk = control(t0)
         try:
             x1 = _step(step, xs[-1], uk, p, h, model, t0)
@@ -256,9 +257,9 @@ def simulate(model: Model, x0: Any, u: Any = None, p: Any = None, t_final: float
             us.append(uk)
             stop = events[hit].name
             break
-        times.append(t0 + h)
+        times.append(t1)
         xs.append(x1)
-        us.append(control(t0 + h) if k + 1 < n_steps else uk)
+        us.append(control(t1) if k + 1 < n_steps else uk)
         g_prev = np.array(ev_fun(x1, uk, p)).ravel()
     return _timeseries(model, np.array(times), np.array(xs), np.array(us), p, method, stop)
 
