@@ -67,6 +67,7 @@ def main() -> int:
                           cwd=first, capture_output=True, text=True)
     results.append(("generated Makefile builds and passes its self-test",
                     proc.returncode == 0, proc.stdout + proc.stderr))
+    results.extend(_cmake_check(first))
     failed = 0
     for name, ok, detail in results:
         print(f"{'ok  ' if ok else 'FAIL'} {name}")
@@ -75,6 +76,27 @@ def main() -> int:
             print(detail)
     print(f"codegen: {len(results) - failed} passed, {failed} failed")
     return 1 if failed else 0
+
+
+def _cmake_check(folder: Path) -> list[tuple[str, bool, str]]:
+    """Build with the generated CMakeLists.txt and run its test, when CMake is installed."""
+    cmake = shutil.which("cmake")
+    if not cmake:
+        print("  cmake is not installed: CMake build skipped")
+        return []
+    build_dir = folder / "cmake-build"
+    shutil.rmtree(build_dir, ignore_errors=True)
+    flags = " ".join(f for f in STRICT_FLAGS if f != "-std=c99")
+    steps = [[cmake, "-S", str(folder), "-B", str(build_dir), f"-DCMAKE_C_FLAGS={flags}"],
+             [cmake, "--build", str(build_dir)],
+             ["ctest", "--test-dir", str(build_dir), "--output-on-failure"]]
+    log = ""
+    for cmd in steps:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        log += proc.stdout + proc.stderr
+        if proc.returncode != 0:
+            return [("generated CMakeLists.txt builds and passes ctest", False, log[-3000:])]
+    return [("generated CMakeLists.txt builds and passes ctest", True, "")]
 
 
 if __name__ == "__main__":

@@ -177,23 +177,36 @@ def lateral(lm: LinearModel, with_heading: bool = False,
     return subsystem(lm, states, inputs, [o for o in lm.outputs if o in LATERAL + ("n_y",)])
 
 
-def eliminate(lm: LinearModel, names: Sequence[str], tol: float = 1e-9) -> LinearModel:
+def eliminate(lm: LinearModel, names: Sequence[str], tol: float = 1e-9,
+              neglect_coupling: bool = False) -> LinearModel:
     """Remove ignorable states: no other state's derivative depends on them.
 
     Raises :class:`ModelError` for a state that is not ignorable (e.g. h when
-    the density gradient makes the dynamics depend on it), naming the
-    largest dependence.
+    the density gradient makes the dynamics depend on it), naming the largest
+    dependence, unless ``neglect_coupling`` is set: then the state is dropped
+    anyway and the neglected dependence is recorded in ``meta["neglected"]``
+    (an approximation the caller chose, e.g. dropping h to get the classical
+    4th-order longitudinal model).
     """
     drop = [_index(lm.states, n, "state") for n in names]
     keep = [i for i in range(len(lm.states)) if i not in drop]
     scale = max(1.0, float(np.max(np.abs(lm.A))))
+    neglected = {}
     for j in drop:
+        col = np.abs(lm.A[keep, j])
+        if neglect_coupling:
+            neglected[lm.states[j]] = float(col.max()) if col.size else 0.0
+            continue
         col = np.abs(lm.A[keep, j])
         if col.size and col.max() > tol * scale:
             k = keep[int(np.argmax(col))]
             raise ModelError(f"state {lm.states[j]!r} is not ignorable: d({lm.states[k]}_dot)/"
-                             f"d({lm.states[j]}) = {lm.A[k, j]:.3e}")
-    return subsystem(lm, [lm.states[i] for i in keep])
+                             f"d({lm.states[j]}) = {lm.A[k, j]:.3e} (neglect_coupling=True "
+                             "drops it anyway)")
+    reduced = subsystem(lm, [lm.states[i] for i in keep])
+    if neglected:
+        reduced.meta = {**reduced.meta, "neglected": neglected}
+    return reduced
 
 
 def coupling(lm: LinearModel) -> dict[str, float]:

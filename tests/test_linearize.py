@@ -110,6 +110,9 @@ def test_eliminate_refuses_a_state_that_matters():
     assert "psi" not in reduced.states and len(reduced.states) == 9
     with pytest.raises(ModelError, match=r"state 'z' is not ignorable: d\(\w+_dot\)/d\(z\)"):
         eliminate(lm, ["z"])  # the density gradient
+    approx = eliminate(lm, ["x", "y", "z", "psi"], neglect_coupling=True)
+    assert approx.meta["neglected"]["z"] > 0 and approx.meta["neglected"]["x"] == 0.0
+    assert len(approx.states) == 8
 
 
 def test_change_to_airspeed_alpha_beta_keeps_the_eigenvalues():
