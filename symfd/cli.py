@@ -479,6 +479,11 @@ def build_parser() -> argparse.ArgumentParser:
     cg.add_argument("--build", action="store_true",
                     help="compile with strict flags and run the self-test")
     cg.set_defaults(func=cmd_codegen)
+
+    from symfd.ocp import command as ocp_command
+
+    ocp_command.add_arguments(sub.add_parser("optimize", help=ocp_command.HELP,
+                                             description=ocp_command.__doc__.splitlines()[0]))
     return parser
 
 

@@ -1,0 +1,87 @@
+"""``symfd optimize PROBLEM.toml``: solve an optimal-control problem file.
+
+Reads the problem file (format: :mod:`symfd.ocp.problem_file`; ``--example``
+prints a complete one), solves it with Ipopt, re-simulates the optimal controls
+with CVODES, prints a summary and writes into the output folder:
+
+- ``trajectory.csv``: time, every state, input and output at the mesh nodes (SI);
+- ``summary.json``: objective, final time, Ipopt statistics, active and violated
+  constraints, re-simulation defects;
+- ``trajectory.png`` and ``resimulation.png`` (unless ``--no-figures``).
+
+A failed solve writes the best iterate the same way, then raises
+:class:`~symfd.errors.OcpError` naming the violated and active constraints
+(the command line prints it on one line and exits with status 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from symfd.errors import OcpError, OcpSpecError
+
+HELP = "trajectory optimization from a problem file"
+DEFAULT_FOLDER = "out/ocp"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``symfd optimize``."""
+    parser.add_argument("problem", nargs="?", metavar="PROBLEM.toml",
+                        help="the problem file (see --example)")
+    parser.add_argument("--out", metavar="DIR",
+                        help=f"output folder (default: [output] folder of the file, else "
+                             f"{DEFAULT_FOLDER}/<name>)")
+    parser.add_argument("--intervals", type=int, metavar="N",
+                        help="override the number of intervals of the file's transcription")
+    parser.add_argument("--method", choices=("collocation", "multiple_shooting"),
+                        help="override the transcription method (default options)")
+    parser.add_argument("--no-figures", action="store_true", help="do not write figures")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--verbose", action="store_true", help="print Ipopt's iterations")
+    parser.add_argument("--example", action="store_true",
+                        help="print a complete, commented problem file and exit")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``symfd optimize``; returns the exit status (errors are raised)."""
+    from symfd.ocp.problem_file import EXAMPLE, load_problem
+
+    if args.example:
+        print(EXAMPLE, end="")
+        return 0
+    if not args.problem:
+        raise OcpSpecError("expected a problem file (PROBLEM.toml); --example prints one")
+    spec = load_problem(args.problem)
+    transcription = _transcription(spec, args)
+    result = spec.problem.solve(transcription, spec.guess, spec.solver_options,
+                                raise_on_failure=False, verbose=args.verbose)
+    folder = Path(args.out) if args.out else (spec.folder or Path(DEFAULT_FOLDER) / spec.name)
+    figures = spec.figures and not args.no_figures
+    if not result.success:
+        paths = result.save(folder, figures=False)
+        raise OcpError(f"{spec.name}: {result.failure_message()} (best iterate written to "
+                       f"{paths['trajectory']})", result)
+    result.resimulate()
+    paths = result.save(folder, figures=figures)
+    if args.json:
+        print(json.dumps(result.summary(), indent=2))
+    else:
+        print(f"{spec.name} ({spec.source})")
+        print(result.text())
+        print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
+def _transcription(spec: object, args: argparse.Namespace) -> object:
+    from symfd.ocp.transcription import Collocation, MultipleShooting
+
+    tr = spec.transcription
+    if args.method and args.method != tr.kind:
+        tr = Collocation(tr.fractions) if args.method == "collocation" else \
+            MultipleShooting(tr.fractions)
+    if args.intervals is not None:
+        tr = tr.with_intervals(args.intervals)
+    return tr

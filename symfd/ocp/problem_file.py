@@ -1,0 +1,415 @@
+'''The optimal-control problem file of ``symfd optimize PROBLEM.toml``.
+
+A problem file is TOML. Numbers are SI units and radians; any quantity may
+instead be a string with its unit, ``"180 deg"``, ``"30000 ft"``, ``"250 kt"``,
+``"20 deg/s"``. Every table but ``[model]``, ``[horizon]`` and ``[objective]`` is
+optional; unknown keys are an error. :data:`EXAMPLE` is a complete file
+(``symfd optimize --example`` prints it)::
+
+    name = "min_time_climb"             # used in reports (default: the file name)
+
+    [model]
+    aircraft = "bizjet"                 # built-in name, or an aircraft TOML file
+                                        # (relative to this file)
+    earth = "point_mass"                # flat (6-DOF) | point_mass (V, gamma, R)
+    attitude = "euler"                  # 6-DOF attitude: euler | quaternion
+
+    [horizon]
+    lower = 30.0                        # a free final time in [lower, upper] [s],
+    upper = 2000.0                      # with a guess; or t_final = 20.0 for a
+    guess = 300.0                       # fixed one
+
+    [initial]                           # the state at t = 0
+    trim = { altitude = 1000, airspeed = 130 }
+                                        # a trim of the model: 6-DOF: the keys of
+                                        # symfd.trim.TrimSpec (altitude, airspeed |
+                                        # mach | cas, maneuver, gamma, heading, bank,
+                                        # turn_rate, load_factor, ...); point mass:
+                                        # altitude, airspeed | mach, gamma, fix
+    # match = ["V", "gamma", "R"]       # names taken from the trim (default: all
+                                        # states; final: all but x, y)
+    # inputs = true                     # also start from the trim's inputs
+    # values = { gamma = 0.0 }          # state / input / output values, or
+                                        # [lower, upper]; override the trim
+
+    [final]                             # the same keys as [initial]
+    trim = { altitude = 10000, mach = 0.7 }
+
+    [objective]
+    mayer = "time"                      # of the final values; "time" = t_final
+    # lagrange = "0.01*throttle**2"     # integrand (states, inputs, outputs)
+
+    [[path]]                            # lower <= output <= upper along the path:
+    output = "h"                        # an output, state, input or expression
+    lower = 500.0
+
+    [inputs]
+    bounds = { elevator = 0, aileron = 0, rudder = 0, spoiler = 0, flap = 0, stabilator = 0 }
+                                        # [lower, upper] or a held value; default:
+                                        # the aircraft's control limits
+    rates = { alpha = "2 deg/s" }       # max |du/dt|
+
+    # [states]
+    # bounds = { theta = ["-60 deg", "60 deg"] }
+    # scales = { x = 10000 }            # typical magnitudes (default by unit)
+
+    # envelope = true                   # (top level) add the aircraft's envelope
+                                        # limits (alpha, beta, Mach, ...) as path
+                                        # constraints
+
+    [transcription]
+    method = "collocation"              # collocation | multiple_shooting
+    intervals = 40                      # N, or a list of interval fractions
+    degree = 3                          # collocation: polynomial degree
+    scheme = "radau"                    # collocation: radau | legendre
+    # integrator = "rk4"                # multiple shooting: rk4 | cvodes
+    # substeps = 2                      # multiple shooting: RK4 steps per interval
+
+    # [guess]
+    # kind = "default"                  # default (initial held, final values
+                                        # interpolated) | constant (the initial
+                                        # trim held) | linear (initial to final
+                                        # trim) | simulation (from the initial
+                                        # trim, with controls)
+    # controls = { throttle = 1.0 }     # simulation: inputs changed from the trim's
+
+    # [solver]                          # Ipopt options
+    # max_iter = 500
+
+    [output]
+    folder = "out/min_time_climb"       # --out overrides
+    figures = true
+'''
+
+from __future__ import annotations
+
+import math
+import sys
+import textwrap
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from symfd.errors import AircraftError, OcpSpecError, SymfdError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+from symfd.ocp.problem import (
+    Condition,
+    Guess,
+    OptimalControlProblem,
+    PathConstraint,
+    point_mass_trim,
+)
+from symfd.ocp.transcription import Collocation, MultipleShooting, Transcription
+
+EXAMPLE = textwrap.dedent(__doc__.split("::\n\n", 1)[1])
+"""A complete, commented problem file (the point-mass minimum-time climb)."""
+
+TOP_KEYS = ("name", "model", "horizon", "initial", "final", "objective", "path", "inputs",
+            "states", "envelope", "transcription", "guess", "solver", "output")
+METHODS = ("collocation", "multiple_shooting")
+GUESSES = ("default", "constant", "linear", "simulation")
+ANGLE_TRIM_KEYS = ("gamma", "turn_rate", "bank", "pitch_rate", "roll_rate", "sideslip",
+                   "heading", "latitude", "longitude")
+
+
+@dataclass
+class ProblemFile:
+    """A problem file, read: the problem and how to solve it.
+
+    Attributes
+    ----------
+    name : problem name
+    problem : the OptimalControlProblem
+    transcription : the transcription to solve it with
+    guess : the initial guess (None: the problem's default)
+    solver_options : Ipopt options
+    folder : output folder (None: not given)
+    figures : write the figures
+    source : the file
+    """
+
+    name: str
+    problem: OptimalControlProblem
+    transcription: Transcription
+    guess: Guess | None = None
+    solver_options: dict[str, Any] = field(default_factory=dict)
+    folder: Path | None = None
+    figures: bool = True
+    source: str = "<memory>"
+
+    def solve(self, raise_on_failure: bool = True, verbose: bool = False) -> Any:
+        """Solve with the file's transcription, guess and solver options."""
+        return self.problem.solve(self.transcription, self.guess, self.solver_options,
+                                  raise_on_failure=raise_on_failure, verbose=verbose)
+
+
+def load_problem(path: str | Path) -> ProblemFile:
+    """Read a problem file (format in the module docstring).
+
+    Raises
+    ------
+    OcpSpecError
+        The file is missing, not TOML, or not a valid problem (the message names
+        the table and key).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise OcpSpecError(f"cannot read problem file {path}: {err.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise OcpSpecError(f"{path}: not valid TOML ({err})") from None
+    return parse_problem(data, source=str(path), base=path.parent, default_name=path.stem)
+
+
+def parse_problem(data: Mapping[str, Any], source: str = "<memory>",
+                  base: Path | None = None, default_name: str = "problem") -> ProblemFile:
+    """A :class:`ProblemFile` from the parsed TOML tables (see the module docstring)."""
+    ctx = _Context(source, base or Path.cwd())
+    ctx.keys("", data, TOP_KEYS, required=("model", "horizon", "objective"))
+    model = ctx.model(data["model"])
+    initial, initial_match = ctx.condition(model, data.get("initial", {}), "initial")
+    final, final_match = ctx.condition(model, data.get("final", {}), "final")
+    inputs = ctx.table("inputs", data.get("inputs", {}), ("bounds", "rates"))
+    states = ctx.table("states", data.get("states", {}), ("bounds", "scales"))
+    try:
+        problem = OptimalControlProblem(
+            model, ctx.horizon(data["horizon"]), ctx.objective(data["objective"]),
+            initial, final, initial_match=initial_match, final_match=final_match,
+            path=ctx.path(data.get("path", [])),
+            input_bounds=ctx.bounds("inputs.bounds", inputs.get("bounds", {})),
+            state_bounds=ctx.bounds("states.bounds", states.get("bounds", {})),
+            input_rate_bounds=ctx.numbers("inputs.rates", inputs.get("rates", {})),
+            scales=ctx.numbers("states.scales", states.get("scales", {})),
+            envelope=ctx.flag("envelope", data.get("envelope", True)))
+    except OcpSpecError as err:
+        raise OcpSpecError(f"{source}: {err}") from None
+    output = ctx.table("output", data.get("output", {}), ("folder", "figures"))
+    return ProblemFile(
+        name=str(data.get("name", default_name)), problem=problem,
+        transcription=ctx.transcription(data.get("transcription", {})),
+        guess=ctx.guess(problem, data.get("guess", {})),
+        solver_options=dict(ctx.table("solver", data.get("solver", {}), None)),
+        folder=Path(output["folder"]) if "folder" in output else None,
+        figures=ctx.flag("output.figures", output.get("figures", True)), source=source)
+
+
+class _Context:
+    """Parsing helpers that name the file, table and key in every error."""
+
+    def __init__(self, source: str, base: Path) -> None:
+        self.source, self.base = source, base
+
+    def fail(self, where: str, message: str) -> None:
+        raise OcpSpecError(f"{self.source}: {where}: {message}")
+
+    # ---------------------------------------------------------------- generic
+    def keys(self, where: str, table: Any, allowed: Any, required: tuple[str, ...] = ()
+             ) -> None:
+        if not isinstance(table, Mapping):
+            self.fail(where or "file", f"expected a table, got {table!r}")
+        if allowed is not None:
+            unknown = sorted(set(table) - set(allowed))
+            if unknown:
+                self.fail(where or "file", f"unknown key(s) {', '.join(unknown)}: expected "
+                          f"some of {', '.join(allowed)}")
+        missing = [k for k in required if k not in table]
+        if missing:
+            self.fail(where or "file", f"missing [{'], ['.join(missing)}]")
+
+    def table(self, where: str, table: Any, allowed: Any) -> Mapping[str, Any]:
+        self.keys(where, table, allowed)
+        return table
+
+    def quantity(self, where: str, value: Any) -> float:
+        """A number (SI) or a string with a unit, ``"20 deg/s"`` included."""
+        if isinstance(value, bool):
+            self.fail(where, f"expected a number, got {value!r}")
+        if isinstance(value, (int, float)):
+            return float(value)
+        from symfd.aircraft.units import parse_any_quantity
+
+        text = value.strip() if isinstance(value, str) else value
+        per_second = isinstance(text, str) and text.endswith("/s") and text.split()[-1] in (
+            "deg/s", "rad/s")
+        try:
+            return parse_any_quantity(text[:-2] if per_second else text, field=where,
+                                      source=self.source)
+        except AircraftError as err:
+            raise OcpSpecError(str(err)) from None
+
+    def pair(self, where: str, value: Any) -> tuple[float, float] | float:
+        if isinstance(value, list):
+            if len(value) != 2:
+                self.fail(where, f"expected [lower, upper], got {value!r}")
+            return self.quantity(where, value[0]), self.quantity(where, value[1])
+        return self.quantity(where, value)
+
+    def bounds(self, where: str, table: Any) -> dict[str, Any]:
+        self.keys(where, table, None)
+        return {k: self.pair(f"{where}.{k}", v) for k, v in table.items()}
+
+    def numbers(self, where: str, table: Any) -> dict[str, float]:
+        self.keys(where, table, None)
+        return {k: self.quantity(f"{where}.{k}", v) for k, v in table.items()}
+
+    def flag(self, where: str, value: Any) -> bool:
+        if not isinstance(value, bool):
+            self.fail(where, f"expected true or false, got {value!r}")
+        return value
+
+    # ---------------------------------------------------------------- tables
+    def model(self, table: Any) -> Any:
+        from symfd.eom import build_model
+
+        self.keys("model", table, ("aircraft", "attitude", "earth"), required=("aircraft",))
+        aircraft = str(table["aircraft"])
+        local = self.base / aircraft
+        if aircraft.endswith(".toml") and local.exists():
+            aircraft = str(local)
+        earth, attitude = table.get("earth", "flat"), table.get("attitude", "euler")
+        if earth not in ("flat", "point_mass"):
+            self.fail("model.earth", f"{earth!r}: expected flat or point_mass")
+        if attitude not in ("euler", "quaternion"):
+            self.fail("model.attitude", f"{attitude!r}: expected euler or quaternion")
+        try:
+            return build_model(aircraft, attitude=attitude, earth=earth)
+        except SymfdError as err:
+            self.fail("model", str(err))
+
+    def horizon(self, table: Any) -> Any:
+        self.keys("horizon", table, ("t_final", "lower", "upper", "guess"))
+        if "t_final" in table:
+            if set(table) - {"t_final"}:
+                self.fail("horizon", "give either t_final (fixed) or lower/upper[/guess] "
+                          "(free), not both")
+            return self.quantity("horizon.t_final", table["t_final"])
+        if "lower" not in table or "upper" not in table:
+            self.fail("horizon", "expected t_final, or lower and upper for a free final time")
+        values = [self.quantity(f"horizon.{k}", table[k]) for k in ("lower", "upper")]
+        if "guess" in table:
+            values.append(self.quantity("horizon.guess", table["guess"]))
+        return tuple(values)
+
+    def objective(self, table: Any) -> Any:
+        from symfd.ocp.problem import Objective
+
+        self.keys("objective", table, ("mayer", "lagrange"))
+        for k, v in table.items():
+            if not isinstance(v, str):
+                self.fail(f"objective.{k}", f"expected an expression string, got {v!r}")
+        try:
+            return Objective(mayer=table.get("mayer"), lagrange=table.get("lagrange"))
+        except OcpSpecError as err:
+            self.fail("objective", str(err))
+
+    def condition(self, model: Any, table: Any, where: str) -> tuple[Any, Any]:
+        self.keys(where, table, ("trim", "match", "inputs", "values"))
+        values = self.bounds(f"{where}.values", table.get("values", {}))
+        match = table.get("match")
+        if match is not None and not (isinstance(match, list)
+                                      and all(isinstance(n, str) for n in match)):
+            self.fail(f"{where}.match", f"expected a list of names, got {match!r}")
+        if "trim" not in table:
+            if match is not None or "inputs" in table:
+                self.fail(where, "match and inputs need a trim")
+            return Condition(values), None
+        result = self.trim(model, table["trim"], f"{where}.trim")
+        cond = Condition.from_trim(result, match, inputs=self.flag(
+            f"{where}.inputs", table.get("inputs", False)), position=where == "initial")
+        return cond.merged(values), None
+
+    def trim(self, model: Any, table: Any, where: str) -> Any:
+        self.keys(where, table, None)
+        values: dict[str, Any] = {}
+        for key, value in table.items():
+            if key in ("maneuver", "coordination"):
+                values[key] = value
+            elif key == "fix":
+                values[key] = self.numbers(f"{where}.fix", value)
+            elif key == "free":
+                values[key] = tuple(value)
+            else:
+                values[key] = self.quantity(f"{where}.{key}", value)
+        try:
+            if "V" in model.states and "gamma" in model.states:
+                allowed = ("altitude", "airspeed", "mach", "gamma", "fix")
+                self.keys(where, values, allowed, required=("altitude",))
+                return point_mass_trim(model, **values)
+            from symfd.trim import trim
+
+            return trim(model, **values)
+        except TypeError as err:
+            self.fail(where, str(err))
+        except SymfdError as err:
+            self.fail(where, str(err))
+
+    def path(self, items: Any) -> list[PathConstraint]:
+        if not isinstance(items, list):
+            self.fail("path", f"expected [[path]] tables, got {items!r}")
+        out = []
+        for i, item in enumerate(items):
+            where = f"path[{i}]"
+            self.keys(where, item, ("output", "lower", "upper"), required=("output",))
+            lo = self.quantity(f"{where}.lower", item.get("lower", -math.inf))
+            hi = self.quantity(f"{where}.upper", item.get("upper", math.inf))
+            try:
+                out.append(PathConstraint(str(item["output"]), lo, hi))
+            except OcpSpecError as err:
+                self.fail(where, str(err))
+        return out
+
+    def transcription(self, table: Any) -> Transcription:
+        self.keys("transcription", table, ("method", "intervals", "degree", "scheme",
+                                           "integrator", "substeps"))
+        method = table.get("method", "collocation")
+        if method not in METHODS:
+            self.fail("transcription.method", f"{method!r}: expected one of "
+                      f"{', '.join(METHODS)}")
+        intervals = table.get("intervals", 20)
+        try:
+            if method == "collocation":
+                extra = set(table) & {"integrator", "substeps"}
+                if extra:
+                    self.fail("transcription", f"{', '.join(sorted(extra))}: for "
+                              "multiple_shooting only")
+                return Collocation(intervals, table.get("degree", 3),
+                                   table.get("scheme", "radau"))
+            extra = set(table) & {"degree", "scheme"}
+            if extra:
+                self.fail("transcription", f"{', '.join(sorted(extra))}: for collocation only")
+            return MultipleShooting(intervals, table.get("integrator", "rk4"),
+                                    table.get("substeps", 1))
+        except OcpSpecError as err:
+            self.fail("transcription", str(err))
+
+    def guess(self, problem: OptimalControlProblem, table: Any) -> Guess | None:
+        self.keys("guess", table, ("kind", "controls"))
+        kind = table.get("kind", "default")
+        if kind not in GUESSES:
+            self.fail("guess.kind", f"{kind!r}: expected one of {', '.join(GUESSES)}")
+        if kind == "default":
+            return None
+        start, end = problem.initial.trim, problem.final.trim
+        if start is None or (kind == "linear" and end is None):
+            self.fail("guess", f"kind = {kind!r} needs a trim in [initial]"
+                      + (" and [final]" if kind == "linear" else ""))
+        model = problem.model
+        if kind == "constant":
+            return Guess.constant(model, start)
+        if kind == "linear":
+            return Guess.linear(model, start, end)
+        controls = {**start.inputs, **self.numbers("guess.controls", table.get("controls",
+                                                                               {}))}
+        try:
+            return Guess.simulation(model, start.x, model.input_vector(controls),
+                                    problem.horizon.guess, problem.p)
+        except SymfdError as err:
+            self.fail("guess", f"simulation failed: {err}")
