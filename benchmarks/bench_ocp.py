@@ -64,10 +64,11 @@ def _rows(row: str, problem: Any, transcription: Any, guess: Any, repeats: int,
 
 def _example_rows(name: str, quick: bool) -> list[Result]:
     from symfd.ocp import Guess
+    from symfd.ocp.compare import transcriptions
 
     mod = _example(name)
     problem = mod.build_problem()
-    tr = mod.transcriptions()
+    tr = transcriptions(mod.INTERVALS, mod.SUBSTEPS)
     repeats = 1 if quick else (3 if name == "min_time_climb" else 2)
     prefix = f"ocp: {name}"
     rows, col = _rows(f"{prefix} collocation", problem, tr["collocation"], None, repeats,

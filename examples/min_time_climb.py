@@ -31,14 +31,12 @@ from pathlib import Path
 
 from symfd.eom import build_model
 from symfd.ocp import (
-    Collocation,
-    Guess,
-    MultipleShooting,
     OcpResult,
     OptimalControlProblem,
     PathConstraint,
     point_mass_trim,
 )
+from symfd.ocp.compare import defect_lines, solve_both
 from symfd.plotting import compare, plot_crossplot
 
 START = {"altitude": 1000.0, "airspeed": 130.0}  # m, m/s
@@ -71,33 +69,16 @@ def build_problem() -> OptimalControlProblem:
         path=[PathConstraint("h", ALTITUDE_FLOOR)])
 
 
-def transcriptions(intervals: int = INTERVALS, substeps: int = SUBSTEPS
-                   ) -> dict[str, object]:
-    """The two transcriptions compared, on the same mesh."""
-    return {"collocation": Collocation(intervals, degree=3, scheme="radau"),
-            "multiple shooting": MultipleShooting(intervals, substeps=substeps)}
-
-
 def solve_all(intervals: int = INTERVALS, substeps: int = SUBSTEPS) -> dict[str, OcpResult]:
-    """Solve with collocation from the default guess, then with multiple shooting started
-    from the collocation solution; re-simulate both."""
-    problem = build_problem()
-    tr = transcriptions(intervals, substeps)
-    col = problem.solve(tr["collocation"])
-    shooting = problem.solve(tr["multiple shooting"], guess=Guess.from_result(col))
-    for result in (col, shooting):
-        result.resimulate()
-    return {"collocation": col, "multiple shooting": shooting}
+    """Collocation, then multiple shooting from its solution; both re-simulated."""
+    return solve_both(build_problem(), intervals, substeps)
 
 
 def main(out_dir: str | Path = "out/examples/min_time_climb") -> list[Path]:
     """Solve, print the comparison, write the figures; returns their paths."""
     folder = Path(out_dir)
     results = solve_all()
-    for label, r in results.items():
-        print(r.text())
-        met = r.resimulate().max_scaled_defect <= DEFECT_BOUNDS[label]
-        print(f"  defect bound {DEFECT_BOUNDS[label]:g}: {'met' if met else 'EXCEEDED'}")
+    print("\n".join(defect_lines(results, DEFECT_BOUNDS)))
     col, ms = results["collocation"], results["multiple shooting"]
     print(f"minimum time: collocation {col.t_final:.3f} s, multiple shooting "
           f"{ms.t_final:.3f} s (relative difference {abs(col.t_final / ms.t_final - 1):.1e})")

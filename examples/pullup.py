@@ -36,14 +36,12 @@ from typing import Any
 
 from symfd.eom import build_model
 from symfd.ocp import (
-    Collocation,
     Condition,
-    Guess,
-    MultipleShooting,
     OcpResult,
     OptimalControlProblem,
     PathConstraint,
 )
+from symfd.ocp.compare import defect_lines, solve_both
 from symfd.plotting import compare
 from symfd.trim import trim
 
@@ -84,23 +82,9 @@ def build_problem(attitude: str = "quaternion", **options: Any) -> OptimalContro
               PathConstraint("alpha", *ALPHA_RANGE)], **options)
 
 
-def transcriptions(intervals: int = INTERVALS, substeps: int = SUBSTEPS
-                   ) -> dict[str, object]:
-    """The two transcriptions compared, on the same mesh."""
-    return {"collocation": Collocation(intervals, degree=3, scheme="radau"),
-            "multiple shooting": MultipleShooting(intervals, substeps=substeps)}
-
-
 def solve_all(intervals: int = INTERVALS, substeps: int = SUBSTEPS) -> dict[str, OcpResult]:
-    """Solve with collocation from the default guess, then with multiple shooting started
-    from the collocation solution; re-simulate both."""
-    problem = build_problem()
-    tr = transcriptions(intervals, substeps)
-    col = problem.solve(tr["collocation"])
-    shooting = problem.solve(tr["multiple shooting"], guess=Guess.from_result(col))
-    for result in (col, shooting):
-        result.resimulate()
-    return {"collocation": col, "multiple shooting": shooting}
+    """Collocation, then multiple shooting from its solution; both re-simulated."""
+    return solve_both(build_problem(), intervals, substeps)
 
 
 def altitude_gain(result: OcpResult) -> float:
@@ -113,10 +97,7 @@ def main(out_dir: str | Path = "out/examples/pullup") -> list[Path]:
     """Solve, print the comparison, write the figures; returns their paths."""
     folder = Path(out_dir)
     results = solve_all()
-    for label, r in results.items():
-        print(r.text())
-        met = r.resimulate().max_scaled_defect <= DEFECT_BOUNDS[label]
-        print(f"  defect bound {DEFECT_BOUNDS[label]:g}: {'met' if met else 'EXCEEDED'}")
+    print("\n".join(defect_lines(results, DEFECT_BOUNDS)))
     col, ms = results["collocation"], results["multiple shooting"]
     print(f"altitude gain: collocation {altitude_gain(col):.2f} m, multiple shooting "
           f"{altitude_gain(ms):.2f} m; max pitch attitude "
