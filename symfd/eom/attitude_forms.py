@@ -10,6 +10,7 @@ not typed in.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,27 +25,27 @@ from symfd.model import Variable
 
 
 @dataclass(frozen=True)
-class AttitudeForm:
+class AttitudeForm(ABC):
     """Base of the attitude parameterisations (see module docstring)."""
 
     name: str
     variables: tuple[Variable, ...]
 
-    def dcm(self, xs: Any) -> Any:  # pragma: no cover - interface
+    @abstractmethod
+    def dcm(self, xs: Any) -> Any:
         """``T_bE`` from the attitude states ``xs`` (SX column)."""
-        raise NotImplementedError
 
-    def rates(self, xs: Any, omega_be: Any) -> Any:  # pragma: no cover - interface
+    @abstractmethod
+    def rates(self, xs: Any, omega_be: Any) -> Any:
         """Time derivative of the attitude states for ``Omega_bE^b`` [rad/s]."""
-        raise NotImplementedError
 
     def euler(self, xs: Any) -> tuple[Any, Any, Any]:
         """3-2-1 Euler angles (phi, theta, psi) [rad] of the attitude states."""
         return att.euler_from_dcm(self.dcm(xs))
 
-    def from_euler(self, phi: float, theta: float, psi: float) -> np.ndarray:  # pragma: no cover
+    @abstractmethod
+    def from_euler(self, phi: float, theta: float, psi: float) -> np.ndarray:
         """State values of this form for the given Euler angles [rad]."""
-        raise NotImplementedError
 
     def extra_outputs(self, xs: Any) -> list[tuple[Variable, Any]]:
         """Form-specific outputs (Euler angles, constraint drift)."""

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
@@ -67,7 +68,7 @@ def mesh_fractions(intervals: Any) -> np.ndarray:
 
 
 # --------------------------------------------------------------------- transcriptions
-class Transcription:
+class Transcription(ABC):
     """Common part of the transcriptions: the mesh."""
 
     kind: ClassVar[str] = ""
@@ -85,9 +86,9 @@ class Transcription:
         """Normalised node times s_0 = 0 .. s_N = 1."""
         return np.concatenate([[0.0], np.cumsum(self.fractions)])
 
+    @abstractmethod
     def with_intervals(self, intervals: Any) -> Transcription:
         """The same transcription on another mesh."""
-        raise NotImplementedError
 
     def build(self, problem: OptimalControlProblem,
               solver_options: Mapping[str, Any] | None = None,
@@ -100,16 +101,17 @@ class Transcription:
         """Normalised times of the extra state columns (collocation points)."""
         return np.zeros(0)
 
+    @abstractmethod
     def add_dynamics(self, nlp: TranscribedProblem) -> Any:
         """Add the dynamics constraints to ``nlp``; return the Lagrange integral (MX)."""
-        raise NotImplementedError
 
     def interior_points(self, nlp: TranscribedProblem) -> tuple[Any, Any, np.ndarray]:
         """``(X, U, s)`` of the points inside the intervals where path constraints hold."""
         return None, None, np.zeros(0)
 
+    @abstractmethod
     def describe(self) -> str:
-        raise NotImplementedError
+        """One line on the transcription and its mesh."""
 
 
 class MultipleShooting(Transcription):
