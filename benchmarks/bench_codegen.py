@@ -14,9 +14,9 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+from bench_trim import NumpyBizjet
+from common import Result, measure
 
-from benchmarks.bench_trim import NumpyBizjet
-from benchmarks.common import Result, measure
 from symfd.atmosphere import StandardAtmosphere1976
 from symfd.codegen import benchmark, build, generate
 from symfd.eom import build_model
