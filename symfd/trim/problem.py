@@ -148,9 +148,11 @@ class TrimProblem:
             "trim_point", [zs, self.params], [x, u, xdot, y, self.nlp["g"]], ["z", "p"],
             ["x", "u", "xdot", "y", "g"]))
         self.lbx, self.ubx = self._variable_bounds()
+        self._bounds_phys = (self.lbx * self.var_scale, self.ubx * self.var_scale)
         self.lbg = np.concatenate([np.zeros(self.n_eq), [c.lower for c in self.inequalities]])
         self.ubg = np.concatenate([np.zeros(self.n_eq), [c.upper for c in self.inequalities]])
         self._solvers: dict[str, Any] = {}
+        self._checked: set[tuple[Any, ...]] = set()  # spec signatures of this structure
         self._names = names
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -205,9 +207,12 @@ class TrimProblem:
     # ----------------------------------------------------------------- values
     def parameter_vector(self, spec: TrimSpec, p_model: Any = None) -> np.ndarray:
         """NLP parameters for ``spec``: held values, equation targets, model parameters."""
-        if structure(self.model, spec) != self.structure:
-            raise TrimSpecError("this spec has a different structure from the compiled trim "
-                                "problem; build a new TrimProblem for it")
+        key = spec.signature()
+        if key not in self._checked:
+            if structure(self.model, spec) != self.structure:
+                raise TrimSpecError("this spec has a different structure from the compiled "
+                                    "trim problem; build a new TrimProblem for it")
+            self._checked.add(key)
         pm = self.model.default_parameters if p_model is None else np.asarray(p_model, float)
         held_values = self._held_values(spec, pm)
         held = [spec.fix[n] if n in spec.fix else held_values.get(n, 0.0)
@@ -324,23 +329,7 @@ class TrimProblem:
                   if not abs(g[i]) <= RESIDUAL_TOL]
         for e, gi in bad_eq:
             messages.append(f"{e.name} residual {gi * e.scale:.4g} {e.unit}")
-        active = []
-        zs_phys = z * self.var_scale
-        for i, n in enumerate(self.structure.free):
-            lo, hi = self.lbx[i] * self.var_scale[i], self.ubx[i] * self.var_scale[i]
-            span = max(1.0, abs(lo) if math.isfinite(lo) else 1.0)
-            if zs_phys[i] < lo - BOUND_TOL * span or zs_phys[i] > hi + BOUND_TOL * span:
-                messages.append(f"{n} = {zs_phys[i]:.6g} outside [{lo:.6g}, {hi:.6g}]")
-            elif zs_phys[i] <= lo + ACTIVE_TOL * span or zs_phys[i] >= hi - ACTIVE_TOL * span:
-                active.append(f"{n} = {zs_phys[i]:.6g} at its limit "
-                              f"[{lo:.6g}, {hi:.6g}]")
-        for j, c in enumerate(self.inequalities):
-            val = g[self.n_eq + j]
-            if val < c.lower - BOUND_TOL or val > c.upper + BOUND_TOL:
-                messages.append(f"{c.output} = {val:.6g} outside [{c.lower:.6g}, {c.upper:.6g}]")
-            elif val <= c.lower + ACTIVE_TOL or val >= c.upper - ACTIVE_TOL:
-                active.append(f"{c.output} = {val:.6g} at its limit "
-                              f"[{c.lower:.6g}, {c.upper:.6g}]")
+        active = self._bound_report(z * self.var_scale, g[self.n_eq:], messages)
         success = solver_ok and not bad_eq and not any("outside" in m for m in messages)
         return TrimResult(
             model=model, spec=spec, x=x, u=u, p=pm,
@@ -351,6 +340,30 @@ class TrimProblem:
             state_derivatives=dict(zip(model.states.names, map(float, xdot), strict=True)),
             success=success, solver=kind, status=status, iterations=iterations,
             time_s=elapsed, active=active, messages=messages)
+
+    def _bound_report(self, values: np.ndarray, g_in: np.ndarray, messages: list[str]
+                      ) -> list[str]:
+        """Append violated bounds to ``messages``; return the active ones (vectorised)."""
+        lo, hi = self._bounds_phys
+        span = np.maximum(1.0, np.where(np.isfinite(lo), np.abs(lo), 1.0))
+        out_x = (values < lo - BOUND_TOL * span) | (values > hi + BOUND_TOL * span)
+        act_x = ~out_x & ((values <= lo + ACTIVE_TOL * span) | (values >= hi - ACTIVE_TOL * span))
+        glo, ghi = self.lbg[self.n_eq:], self.ubg[self.n_eq:]
+        out_g = (g_in < glo - BOUND_TOL) | (g_in > ghi + BOUND_TOL)
+        act_g = ~out_g & ((g_in <= glo + ACTIVE_TOL) | (g_in >= ghi - ACTIVE_TOL))
+        active = []
+        if out_x.any() or act_x.any():
+            for i in np.flatnonzero(out_x | act_x):
+                text = (f"{self.structure.free[i]} = {values[i]:.6g} "
+                        f"{'outside' if out_x[i] else 'at its limit'} [{lo[i]:.6g}, {hi[i]:.6g}]")
+                (messages if out_x[i] else active).append(text)
+        if out_g.any() or act_g.any():
+            for j in np.flatnonzero(out_g | act_g):
+                c = self.inequalities[j]
+                text = (f"{c.output} = {g_in[j]:.6g} {'outside' if out_g[j] else 'at its limit'}"
+                        f" [{c.lower:.6g}, {c.upper:.6g}]")
+                (messages if out_g[j] else active).append(text)
+        return active
 
     def _failure_message(self, spec: TrimSpec, result: TrimResult) -> str:
         cond = ", ".join(f"{k}={_fmt(v)}" for k, v in result.condition().items())

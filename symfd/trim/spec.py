@@ -145,6 +145,16 @@ class TrimSpec:
             changes = {"airspeed": None, "mach": None, "cas": None, **changes}
         return replace(self, **changes)
 
+    def signature(self) -> tuple[Any, ...]:
+        """What decides the problem's structure (not the numbers): equal signatures give
+        equal structures for the same model."""
+        given = tuple(n for n in ("turn_rate", "bank", "load_factor", "pitch_rate", "roll_rate",
+                                  "sideslip") if getattr(self, n) is not None)
+        objective = "custom" if callable(self.objective) else self.objective
+        constraints = tuple((c.output, c.lower == c.upper) for c in self.constraints)
+        return (self.maneuver, self.speed_kind, given, self.coordination,
+                tuple(sorted(self.fix)), tuple(self.free), constraints, objective)
+
     @property
     def speed_kind(self) -> str:
         """'airspeed', 'mach' or 'cas'."""
