@@ -706,15 +706,8 @@ class OptimalControlProblem:
         return out
 
     def _input_bounds(self, given: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-        m = self.model
-        lo, hi = default_input_bounds(m)
-        for name, value in given.items():
-            if name not in m.inputs:
-                raise OcpSpecError(f"input_bounds: unknown input {name!r}: expected one of "
-                                   f"{', '.join(m.inputs.names)}")
-            i = m.inputs.index(name)
-            lo[i], hi[i] = _bounds(f"input_bounds[{name!r}]", value)
-        return lo, hi
+        lo, hi = default_input_bounds(self.model)
+        return _apply_bounds("input", self.model.inputs, lo, hi, given)
 
     def _state_bounds(self, given: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         m = self.model
@@ -723,13 +716,7 @@ class OptimalControlProblem:
         if "theta" in m.states and "phi" in m.states:
             i = m.states.index("theta")
             lo[i], hi[i] = -math.pi / 2 + THETA_MARGIN, math.pi / 2 - THETA_MARGIN
-        for name, value in given.items():
-            if name not in m.states:
-                raise OcpSpecError(f"state_bounds: unknown state {name!r}: expected one of "
-                                   f"{', '.join(m.states.names)}")
-            i = m.states.index(name)
-            lo[i], hi[i] = _bounds(f"state_bounds[{name!r}]", value)
-        return lo, hi
+        return _apply_bounds("state", m.states, lo, hi, given)
 
     def _rates(self, given: Mapping[str, float]) -> dict[int, float]:
         out = {}
@@ -877,6 +864,18 @@ def default_input_bounds(model: Model) -> tuple[np.ndarray, np.ndarray]:
 
 def _mid(v: Value) -> float:
     return 0.5 * (v[0] + v[1]) if isinstance(v, tuple) else v
+
+
+def _apply_bounds(kind: str, variables: Any, lo: np.ndarray, hi: np.ndarray,
+                  given: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """``lo``, ``hi`` with the user's ``{name: value or (lower, upper)}`` bounds applied."""
+    for name, value in given.items():
+        if name not in variables:
+            raise OcpSpecError(f"{kind}_bounds: unknown {kind} {name!r}: expected one of "
+                               f"{', '.join(variables.names)}")
+        i = variables.index(name)
+        lo[i], hi[i] = _bounds(f"{kind}_bounds[{name!r}]", value)
+    return lo, hi
 
 
 def _bounds(what: str, value: Any) -> tuple[float, float]:
