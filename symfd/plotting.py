@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 
 from symfd.errors import ModelError
 from symfd.simulation import TimeSeries
+from symfd.tables import DEGREE_UNITS
 
 __all__ = [
     "CONTROLS_GROUP",
@@ -67,7 +68,6 @@ LONGITUDINAL: tuple[str, ...] = ("airspeed", "alpha", "theta", "q", "h")
 LATERAL: tuple[str, ...] = ("beta", "phi", "psi", "p", "r")
 """Columns of :func:`plot_lateral`, top to bottom."""
 
-_DEGREE_UNITS = {"rad": "deg", "rad/s": "deg/s", "rad/s^2": "deg/s^2"}
 _MAX_COLUMNS = 4
 _PANEL_WIDTH, _PANEL_HEIGHT = 3.2, 2.2  # inches per subplot
 
@@ -81,7 +81,7 @@ def display_unit(unit: str) -> str:
     ``"rad"`` -> ``"deg"``, ``"rad/s"`` -> ``"deg/s"``, ``"rad/s^2"`` -> ``"deg/s^2"``;
     any other unit is shown as it is.
     """
-    return _DEGREE_UNITS.get(unit, unit)
+    return DEGREE_UNITS.get(unit, unit)
 
 
 def axis_label(name: str, unit: str) -> str:
@@ -384,7 +384,7 @@ def plot_trim_map(table: object, speed: str, path: PathLike | None = None,
     altitudes = sorted({r["altitude"] for r in rows})
     for ax, col in zip(axes, columns, strict=True):
         unit = units.get(col, "-")
-        scale = np.degrees(1.0) if unit in _DEGREE_UNITS else 1.0
+        scale = np.degrees(1.0) if unit in DEGREE_UNITS else 1.0
         for h in altitudes:
             pts = [r for r in rows if r["altitude"] == h and r["success"]]
             ax.plot([r[speed] for r in pts], [r[col] * scale for r in pts], marker=".",

@@ -10,13 +10,14 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-_DEGREE_UNITS = {"rad": "deg", "rad/s": "deg/s", "rad/s^2": "deg/s^2"}
+DEGREE_UNITS = {"rad": "deg", "rad/s": "deg/s", "rad/s^2": "deg/s^2"}
+"""SI angle units and the degree units they are shown in at the edges."""
 
 
 def display(value: float, unit: str) -> tuple[float, str]:
     """``(value, unit)`` for display: radians become degrees."""
-    if unit in _DEGREE_UNITS:
-        return math.degrees(value), _DEGREE_UNITS[unit]
+    if unit in DEGREE_UNITS:
+        return math.degrees(value), DEGREE_UNITS[unit]
     return value, unit
 
 
