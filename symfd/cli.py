@@ -360,7 +360,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                   max_points=max_points)
     if args.out:  # files first: a closed stdout must not lose the table
         table.to_csv(args.out)
-        journal.unlink(missing_ok=True)  # the complete table replaces it
+        if journal is not None:
+            journal.unlink(missing_ok=True)  # the complete table replaces it
     if args.plot:
         from symfd.plotting import plot_trim_map
 
@@ -706,13 +707,14 @@ def _grid_axis(text: str) -> tuple[str, list[float]]:
 def _distribution(text: str) -> tuple[str, tuple[str, float, float]]:
     name, sep, rest = text.partition("=")
     kind, sep2, numbers = rest.partition(":")
+    bad = argparse.ArgumentTypeError(f"expected NAME=normal:MEAN,SD or "
+                                     f"NAME=uniform:LOW,HIGH, got {text!r}")
     try:
         a, b = (float(v) for v in numbers.split(","))
     except ValueError:
-        a = b = None
-    if not (sep and sep2 and name.strip()) or a is None:
-        raise argparse.ArgumentTypeError(f"expected NAME=normal:MEAN,SD or "
-                                         f"NAME=uniform:LOW,HIGH, got {text!r}")
+        raise bad from None
+    if not (sep and sep2 and name.strip()):
+        raise bad
     return name.strip(), (kind, a, b)
 
 
@@ -776,7 +778,6 @@ def cmd_study(args: argparse.Namespace) -> int:
 def study_plots(table: Any, study: Any, folder: Path) -> list[Path]:
     """Carpets of alpha and the trim effectors over the first two grid axes, and the named
     modes over the first axis (with ``--modes``)."""
-    from symfd.eom import build_model
     from symfd.plotting import plot_carpet, plot_mode_grid
 
     axes = list(study.grid)
@@ -785,8 +786,10 @@ def study_plots(table: Any, study: Any, folder: Path) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     if len(axes) >= 2:
-        aircraft = build_model(**study.recipe()).aircraft
-        for col in ["output.alpha", *(f"input.{n}" for n in aircraft.trim_effectors)]:
+        from symfd.aircraft import load_aircraft
+
+        effectors = load_aircraft(study.aircraft).trim_effectors or ()
+        for col in ["output.alpha", *(f"input.{n}" for n in effectors)]:
             if col in table.column_names:
                 paths.append(folder / f"carpet_{col.split('.', 1)[1]}.png")
                 plot_carpet(table, axes[0], axes[1], col, paths[-1])
@@ -1052,7 +1055,8 @@ def _fail(line: str, status: int) -> int:
     return status
 
 
-def _one_line(err: Exception) -> str:
+def _one_line(err: BaseException | str) -> str:
+    """The text of ``err`` on one line (runs of whitespace and newlines become one space)."""
     return " ".join(str(err).split())
 
 

@@ -24,7 +24,7 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
@@ -129,7 +129,7 @@ def compiled(fun: ca.Function, model_hash: str, build: bool = True) -> ca.Functi
     source = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
     source.add(fun)
     text = source.dump()
-    key = hashlib.sha256("\n".join([model_hash, ca.__version__, text]).encode()).hexdigest()
+    key = hashlib.sha256("\n".join([model_hash, ca.CasadiMeta.version(), text]).encode()).hexdigest()
     library = cache_dir() / f"{fun.name()}-{key[:32]}.so"
     if str(library) in _LOADED:
         return _LOADED[str(library)]
@@ -160,11 +160,14 @@ class BufferedFunction:
 
     def _bind(self, fun: ca.Function) -> None:
         self.evaluated = fun
-        self._buffer, self._evaluate = fun.buffer()
+        buffer, self._evaluate = fun.buffer()
+        # CasADi's stubs give set_arg/set_res a byte-size argument its SWIG binding
+        # refuses; the binding takes the buffer alone.
+        self._buffer = cast(Any, buffer)
         for i, a in enumerate(self._args):
-            self._buffer.set_arg(i, memoryview(a))
+            self._buffer.set_arg(i, a.data)
         for i, r in enumerate(self._res):
-            self._buffer.set_res(i, memoryview(r))
+            self._buffer.set_res(i, r.data)
 
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
         self._calls += 1

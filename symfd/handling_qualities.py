@@ -241,7 +241,8 @@ class Assessment:
             parts.append("no Level 3 boundary")
         if self.missed is not None:
             parts.append(f"misses Level {self.missed.level}: {self.missed.text()}")
-        source = (self.met or self.missed).source if (self.met or self.missed) else ""
+        decided = self.met or self.missed
+        source = decided.source if decided is not None else ""
         return "; ".join(parts) + (f" ({source})" if source else "")
 
     def to_dict(self) -> dict[str, Any]:
@@ -404,12 +405,13 @@ def _alpha_direction(lm: Any) -> np.ndarray:
     Only the velocity states (unit m/s, in body or NED axes) or the air-data
     states (alpha, airspeed, beta) move; rates, attitude and position stay.
     """
-    rows = {n: _air_row(lm, n) for n in ("alpha", "airspeed", "beta")}
-    missing = [n for n in ("alpha", "airspeed") if rows[n] is None]
+    found = {n: _air_row(lm, n) for n in ("alpha", "airspeed", "beta")}
+    rows = {n: r for n, r in found.items() if r is not None}
+    missing = [n for n in ("alpha", "airspeed") if n not in rows]
     if missing:
         raise ModelError(f"n/alpha needs {' and '.join(missing)} as states or outputs of the "
                          f"linear model: it has {', '.join([*lm.states, *lm.outputs])}")
-    used = [n for n in ("alpha", "airspeed", "beta") if rows[n] is not None]
+    used = list(rows)
     cols = [i for i, s in enumerate(lm.states)
             if lm.units.get(s) == "m/s" or s in ("alpha", "airspeed", "beta")]
     m = np.array([rows[n][cols] for n in used])

@@ -148,8 +148,9 @@ def _cell(items: Sequence[str]) -> np.ndarray:
     return out
 
 
-def _arrays(data: dict[str, Any]) -> dict[str, np.ndarray]:
-    """The matrices, names, units, frames, operating point and eigen data as arrays."""
+def _arrays(data: dict[str, Any]) -> dict[str, Any]:
+    """The matrices (arrays), names, units and frames (lists of strings), operating point
+    and eigen data."""
     out: dict[str, Any] = {k: np.array(data[k], dtype=float).reshape(
         len(data["states" if k in "AB" else "outputs"]),
         len(data["states" if k in "AC" else "inputs"])) for k in "ABCD"}

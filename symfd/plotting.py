@@ -22,6 +22,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.projections.polar import PolarAxes
 
 from symfd.errors import ModelError
 from symfd.files import atomic_path, check_output_path
@@ -512,7 +513,7 @@ def plot_mode_shapes(modes: Sequence[object], path: PathLike | None = None,
     return _finish(fig, path)
 
 
-def _phasor_axes(ax: Axes) -> None:
+def _phasor_axes(ax: PolarAxes) -> None:
     """Polar axes of a phasor diagram whose tick labels do not overprint each other.
 
     Two radial rings (0.5, 1) labelled small along 112.5 deg, between the
@@ -700,6 +701,7 @@ def plot_bode(pairs: Mapping[str, Mapping[str, Any]], path: PathLike | None = No
         axes[0, col].legend(fontsize="x-small")
         for ax in axes[:, col]:
             ax.grid(True, which="both", alpha=0.3)
+    return _finish(fig, path)
 
 # --- studies (symfd.study) ------------------------------------------------------------------
 

@@ -294,8 +294,8 @@ def _mode_columns(model: Any, result: Any, named: bool) -> dict[str, float]:
         name, k = m.name, 2
         while f"mode.{name}.re" in out:
             name, k = f"{m.name}_{k}", k + 1
-        lam = m.eigenvalue
-        out.update({f"mode.{name}.re": float(lam.real), f"mode.{name}.im": float(lam.imag),
+        eig = m.eigenvalue
+        out.update({f"mode.{name}.re": float(eig.real), f"mode.{name}.im": float(eig.imag),
                     f"mode.{name}.omega_n": float(m.natural_frequency),
                     f"mode.{name}.zeta": float(m.damping_ratio)})
     return out

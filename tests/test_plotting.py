@@ -12,6 +12,7 @@ from symfd.plotting import (
     LONGITUDINAL,
     compare,
     display_values,
+    plot_bode,
     plot_crossplot,
     plot_groups,
     plot_lateral,
@@ -248,3 +249,21 @@ def test_compare_errors():
     assert compare({"a": make_series(), "b": other}, ["alpha"]).axes[0].get_ylabel() == (
         "alpha [deg]"
     )
+
+
+def test_bode_returns_and_writes_the_first_order_response(tmp_path):
+    """plot_bode draws |G| in dB and the phase of G(s) = a/(s + a) (closed form:
+    -10 log10(1 + (w/a)^2) dB, -atan(w/a)), and writes the file it is given."""
+    import control
+
+    a = 2.0
+    w = np.logspace(-2, 2, 50)
+    path = tmp_path / "bode.png"
+    fig = plot_bode({"G": {"first order": control.tf([a], [1, a])}}, path, omega=w)
+    mag_ax, phase_ax = fig.axes[0], fig.axes[1]
+    (mag_line,), (phase_line,) = mag_ax.get_lines(), phase_ax.get_lines()
+    np.testing.assert_allclose(mag_line.get_ydata(), -10 * np.log10(1 + (w / a) ** 2),
+                               atol=1e-12)
+    np.testing.assert_allclose(phase_line.get_ydata(), -np.degrees(np.arctan(w / a)),
+                               atol=1e-10)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -50,6 +50,9 @@ def test_report_files(rep, tmp_path):
     for key in ("poles", "mode_shapes", "linear_vs_nonlinear_q", "linear_vs_nonlinear_p",
                 "linear_vs_nonlinear_r", "mode_tracks"):
         assert paths[key].stat().st_size > 10_000
+    linked = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
+    assert "figures/bode.png" in linked
+    assert [f for f in linked if not (tmp_path / f).is_file()] == []  # every figure exists
 
 
 def test_modes_command_json_and_state_subset(capsys):

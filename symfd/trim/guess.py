@@ -42,9 +42,8 @@ def _kinematics(spec: Any, speed: float) -> dict[str, float]:
             omega = spec.turn_rate
             bank = math.atan(speed * omega * math.cos(gamma) / G0)
         else:
-            bank = next((b for b in (spec.bank, spec.mu) if b is not None), None)
-            if bank is None:
-                bank = math.acos(1.0 / spec.load_factor)
+            given = next((b for b in (spec.bank, spec.mu) if b is not None), None)
+            bank = math.acos(1.0 / spec.load_factor) if given is None else float(given)
             omega = G0 * math.tan(bank) / (speed * math.cos(gamma))
         n_normal = math.cos(gamma) / math.cos(bank)
     elif spec.maneuver == "pullup":
@@ -162,18 +161,21 @@ def guess_function(problem: Any, maneuver: str) -> ca.Function:
     est = _Estimate(problem, maneuver, c, params)
     aircraft = model.aircraft
     free = problem.structure.free
-    throttle = getattr(aircraft.propulsion, "throttle", None)
-    if throttle in free:
+    effectors = aircraft.trim_effectors if aircraft is not None else ()
+    thrust = getattr(getattr(aircraft, "propulsion", None), "throttle", None)
+    pitch = next((n for n in effectors if n != thrust), None)
+    pitch = pitch if pitch in free else None
+    throttle = thrust if thrust in free else None
+    if throttle is not None:
         est.u_vals[throttle] = 0.5
-    pitch = next((n for n in aircraft.trim_effectors if n != throttle), None)
     alpha = _secant(est.lift_gap, 0.02, 0.08, -0.1, 0.35)
-    if throttle in free:
-        lim = aircraft.control(throttle)
-        est.u_vals[throttle] = _secant(lambda t: est.drag_gap(alpha, throttle, t), 0.2, 0.8,
+    if aircraft is not None and throttle is not None:
+        lim, t_name = aircraft.control(throttle), throttle
+        est.u_vals[throttle] = _secant(lambda t: est.drag_gap(alpha, t_name, t), 0.2, 0.8,
                                        lim.min, lim.max)
-    if pitch in free:
-        lim = aircraft.control(pitch)
-        est.u_vals[pitch] = _secant(lambda d: est.moment_gap(alpha, pitch, d), 0.0,
+    if aircraft is not None and pitch is not None:
+        lim, p_name = aircraft.control(pitch), pitch
+        est.u_vals[pitch] = _secant(lambda d: est.moment_gap(alpha, p_name, d), 0.0,
                                     0.05 * (lim.max - lim.min), lim.min, lim.max)
     return ca.Function(f"{model.name}_trim_guess_{maneuver}", [c, params],
                        [est.state(alpha), est.inputs()], ["c", "p"], ["x", "u"])

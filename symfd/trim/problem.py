@@ -28,7 +28,9 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
+from symfd.aircraft import Control
 from symfd.airpath import true_airspeed_from_calibrated
+from symfd.atmosphere import Atmosphere
 from symfd.attitude import euler_rates_from_body_rates
 from symfd.compiled import BufferedFunction
 from symfd.eom.loads import STANDARD_GRAVITY
@@ -117,6 +119,12 @@ def _rate_unit(unit: str) -> str:
 def _rate_scale(unit: str) -> float:
     """Scale of a state derivative from the state's unit (accelerations by g0)."""
     return {"m/s": STANDARD_GRAVITY, "m": 100.0}.get(unit, 1.0)
+
+
+def controls_by_name(model: Model) -> dict[str, Control]:
+    """The model's aircraft controls by name (none for a model without an aircraft)."""
+    aircraft = model.aircraft
+    return {} if aircraft is None else {c.name: c for c in aircraft.controls}
 
 
 class _Newton:
@@ -243,11 +251,11 @@ class TrimProblem:
         return BufferedFunction(fun, self._model_hash)
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        aircraft = self.model.aircraft
+        controls = controls_by_name(self.model)
         lo, hi = [], []
         for n in self.structure.free:
-            if n in aircraft.control_names:
-                c = aircraft.control(n)
+            if n in controls:
+                c = controls[n]
                 a, b = c.min, c.max
             elif n == "theta":
                 a, b = -math.pi / 2 + 1e-3, math.pi / 2 - 1e-3
@@ -266,6 +274,7 @@ class TrimProblem:
         if kind in self._solvers:
             return self._solvers[kind]
         name = f"{self.model.name}_trim_{kind}"
+        solver: ca.Function | _Newton
         if kind == "ipopt":
             solver = ca.nlpsol(name, "ipopt", self.nlp, {
                 "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
@@ -315,20 +324,31 @@ class TrimProblem:
 
     def true_airspeed(self, spec: TrimSpec) -> float:
         """The true airspeed [m/s] of the spec's speed condition."""
-        atm = self.model.form.atmosphere
         if spec.airspeed is not None:
             return float(spec.airspeed)
+        atm = self._atmosphere("mach" if spec.mach is not None else "cas")
         if spec.mach is not None:
             (sound,) = self._speed_of_sound(np.array([spec.altitude]))
             return float(spec.mach * sound[0])
+        if spec.cas is None:
+            raise TrimSpecError("a trim needs one speed condition: expected airspeed, mach "
+                                "or cas, got none")
         return true_airspeed_from_calibrated(spec.cas, atm, spec.altitude)
+
+    def _atmosphere(self, condition: str) -> Atmosphere:
+        """The model's atmosphere, which a ``condition`` (mach, cas) needs."""
+        atm = self.model.form.atmosphere
+        if atm is None:
+            raise TrimSpecError(f"a {condition} condition needs a model with an atmosphere; "
+                                f"{self.model.name} has none (give the airspeed)")
+        return atm
 
     @property
     def _speed_of_sound(self) -> BufferedFunction:
         """``<model>_speed_of_sound(h) -> a`` of the model's atmosphere, as a Function."""
         if self._sound is None:
             h = ca.SX.sym("h")
-            sound = self.model.form.atmosphere.properties(h).speed_of_sound
+            sound = self._atmosphere("mach").properties(h).speed_of_sound
             self._sound = self._compiled(ca.Function(
                 f"{self.model.name}_speed_of_sound", [h], [sound], ["h"], ["a"]))
         return self._sound
@@ -476,7 +496,7 @@ class TrimProblem:
         glo, ghi = self.lbg[self.n_eq:], self.ubg[self.n_eq:]
         out_g = (g_in < glo - BOUND_TOL) | (g_in > ghi + BOUND_TOL)
         act_g = ~out_g & ((g_in <= glo + ACTIVE_TOL) | (g_in >= ghi - ACTIVE_TOL))
-        active = []
+        active: list[str] = []
         if out_x.any() or act_x.any():
             for i in np.flatnonzero(out_x | act_x):
                 text = (f"{self.structure.free[i]} = {values[i]:.6g} "
@@ -588,11 +608,11 @@ class _Context:
             ud = {n: by_name[n] for n in self.model.inputs.names}
             yd = {n: self.y[i] for i, n in enumerate(self.model.outputs.names)}
             return ca.SX(spec.objective(xd, ud, yd))
-        aircraft = self.model.aircraft
+        controls = controls_by_name(self.model)
         total = ca.SX(0)
         for n in st.free:
-            if n in aircraft.control_names:
-                c = aircraft.control(n)
+            if n in controls:
+                c = controls[n]
                 w = spec.effort_weights.get(n, 1.0)
                 total += w * (by_name[n] / (c.max - c.min)) ** 2
         return total
