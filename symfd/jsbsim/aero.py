@@ -36,6 +36,7 @@ from typing import Any
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput, AeroOutput
 from symfd.backend import Scalar
+from symfd.jsbsim.fcs import FlightControl, Trace
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
@@ -118,6 +119,8 @@ class JSBSimAero:
     b_ft, cbar_ft, area_ft2 : reference span, chord [ft] and area [ft^2]
     cg : default c.g. from the aerodynamic reference point, body axes [m]
     assumptions : the approximations made when the aircraft was imported (text)
+    fcs : the flight-control chain giving the surface properties from the commands
+        (:mod:`symfd.jsbsim.fcs`), or None: the surfaces are the controls
     """
 
     def __init__(self, forces: tuple[AxisFunctions, ...], moments: tuple[AxisFunctions, ...],
@@ -126,7 +129,7 @@ class JSBSimAero:
                  control_properties: Mapping[str, tuple[str, float, bool]],
                  setting_properties: Mapping[str, str], b_ft: float, cbar_ft: float,
                  area_ft2: float, cg: tuple[float, float, float],
-                 assumptions: tuple[str, ...] = ()) -> None:
+                 assumptions: tuple[str, ...] = (), fcs: FlightControl | None = None) -> None:
         self.forces = forces
         self.moments = moments
         self.force_axes = force_axes
@@ -138,6 +141,7 @@ class JSBSimAero:
         self.b_ft, self.cbar_ft, self.area_ft2 = b_ft, cbar_ft, area_ft2
         self.cg = tuple(float(c) for c in cg)
         self.assumptions = tuple(assumptions)
+        self.fcs = fcs
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties known before any function runs (air data, controls, settings)."""
@@ -152,11 +156,14 @@ class JSBSimAero:
             props[prop] = inp.settings[setting]
         return props
 
-    def _resolver(self, props: dict[str, Scalar]) -> Any:
+    def _resolver(self, props: dict[str, Scalar], record: Trace | None = None) -> Any:
         pending: set[str] = set()
 
         def resolve(name: str, node: Node) -> Scalar:
             if name in props:
+                return props[name]
+            if self.fcs is not None and self.fcs.provides(name):
+                props[name] = chain(name, node)
                 return props[name]
             if name == CL_SQUARED:
                 raise UnsupportedConstructError(f"{CL_SQUARED} in the lift", node.where,
@@ -168,6 +175,7 @@ class JSBSimAero:
             pending.discard(name)
             return props[name]
 
+        chain = self.fcs.resolver(resolve, record) if self.fcs is not None else None
         return resolve
 
     @staticmethod
@@ -177,16 +185,16 @@ class JSBSimAero:
             total = total + evaluate(node, resolve)
         return total
 
-    def native(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
-               ) -> dict[str, Scalar]:
+    def native(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None,
+               record: Trace | None = None) -> dict[str, Scalar]:
         """Axis name -> summed function value (lbf or lbf ft), plus ``"<axis>@cg"`` sums.
 
         ``overrides`` replaces property values (e.g. JSBSim's own ``alphadot`` in a
-        comparison).
+        comparison); ``record`` collects what the flight-control chain used.
         """
         props = self.properties(inp)
         props.update(overrides or {})
-        resolve = self._resolver(props)
+        resolve = self._resolver(props, record)
         out: dict[str, Scalar] = {}
         lift_axes = ("LIFT", "Z") if self.force_axes in ("wind", "stability") else ()
         for axis in sorted(self.forces, key=lambda a: a.name not in lift_axes):

@@ -39,6 +39,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -47,6 +48,15 @@ from symfd.aircraft import Aircraft, Control, Geometry, Setting
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
+from symfd.jsbsim.fcs import (
+    COMMANDS,
+    FlightControl,
+    Trace,
+    chain_constants,
+    command_name,
+    command_properties,
+    flight_control_channels,
+)
 from symfd.jsbsim.functions import UnsupportedConstructError, properties_read
 from symfd.jsbsim.propulsion import THROTTLE, Turbine, TurbinePropulsion, thruster_direction
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
@@ -129,8 +139,15 @@ def jsbsim_path(name_or_path: str | os.PathLike[str]) -> tuple[Path, list[Path]]
                             "XML file")
     folders = [path.parent, path.parent / "Engines"]
     with contextlib.suppress(AircraftError):  # without jsbsim: the file's folders only
-        folders.append(_package_root() / "engine")
+        folders.extend([_package_root() / "engine", _package_root() / "systems"])
     return path, folders
+
+
+def _system_folders(path: Path, folders: list[Path]) -> list[Path]:
+    """Where ``<system file=...>`` is looked for, in JSBSim's order (``FGFCS::FindFullPathName``):
+    the aircraft's folder, its ``Systems`` and ``systems`` folders, the package's ``systems``."""
+    return [path.parent, path.parent / "Systems", path.parent / "systems",
+            *(f for f in folders if f.name == "systems")]
 
 
 def _quantity(node: Node | None, dimension: str, where: str, default: float | None = None
@@ -428,20 +445,65 @@ def _reference_condition(mass: float, geometry: Geometry) -> dict[str, float]:
     return {"altitude": REFERENCE_ALTITUDE, "airspeed": speed}
 
 
+def _symbolic_input(controls: list[Control], settings: list[Setting]) -> AeroInput:
+    sym = ca.SX.sym
+    return AeroInput(airspeed=sym("V"), alpha=sym("alpha"), beta=sym("beta"), p=sym("p"),
+                     q=sym("q"), r=sym("r"), mach=sym("mach"), density=sym("rho"),
+                     speed_of_sound=sym("a"), qbar=sym("qbar"), altitude=sym("h"),
+                     controls={c.name: sym(c.name) for c in controls},
+                     settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3))
+
+
 def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting]) -> None:
     """Evaluate the model once on symbols, so that an unsupported construct is reported by
     name here (and not inside the role inference of the aircraft)."""
-    sym = ca.SX.sym
-    inp = AeroInput(airspeed=sym("V"), alpha=sym("alpha"), beta=sym("beta"), p=sym("p"),
-                    q=sym("q"), r=sym("r"), mach=sym("mach"), density=sym("rho"),
-                    speed_of_sound=sym("a"), qbar=sym("qbar"), altitude=sym("h"),
-                    controls={c.name: sym(c.name) for c in controls},
-                    settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3))
-    model.evaluate(inp)
+    model.evaluate(_symbolic_input(controls, settings))
 
 
-def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
+def _command_control(prop: str, assumptions: list[str]) -> Control:
+    """The control of a pilot-command property, limited as the command is normalized."""
+    lo, hi, role = COMMANDS.get(prop, (0.0, 1.0, "thrust"))
+    name = command_name(prop)
+    if role == "none":
+        assumptions.append(f"control {name} ({prop}): JSBSim's trim does not move it; role "
+                           f"'none', held in trim (at 0 unless set)")
+    return Control(name=name, unit="-", min=lo, max=hi, role=role,
+                   description=f"JSBSim {prop}" + (" of every engine" if name == "throttle"
+                                                   else ""))
+
+
+def _chain_inputs(chain: FlightControl, referenced: list[str], settings: list[Setting],
+                  setting_props: dict[str, str], build: Any, assumptions: list[str]
+                  ) -> tuple[list[Control], dict[str, tuple[str, float, bool]]]:
+    """The commands the aerodynamics depend on through the chain, as controls (and the
+    configuration commands as settings, added to ``settings``); the chain's approximations
+    are appended to ``assumptions``."""
+    commands = command_properties(chain, referenced)
+    for prop in commands:
+        if command_name(prop) in ("gear_cmd_norm",):
+            settings.append(Setting(command_name(prop), 0.0, f"JSBSim {prop}"))
+            setting_props[prop] = command_name(prop)
+    candidates = {command_name(p): _command_control(p, []) for p in commands
+                  if p not in setting_props}
+    props = {p: (command_name(p), 1.0, False) for p in commands if p not in setting_props}
+    record = Trace()
+    build(props).native(_symbolic_input(list(candidates.values()), settings), record=record)
+    used = {command_name(p) for p in (record.reads | set(referenced)) if p in props}
+    controls: dict[str, Control] = {}
+    for prop in commands:
+        name = command_name(prop)
+        if prop in props and name in used and name not in controls:
+            controls[name] = _command_control(prop, assumptions)
+    assumptions.extend(sorted(record.assumptions))
+    return list(controls.values()), {p: v for p, v in props.items() if v[0] in used}
+
+
+def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSBSimImport:
     """Import a JSBSim aircraft (``jsbsim:NAME`` or the path of its XML file).
+
+    ``fcs=True`` (default) imports the flight-control chain (:mod:`symfd.jsbsim.fcs`):
+    the pilot commands are the controls; ``fcs=False`` makes the surface positions the
+    aerodynamics read the controls (for designing one's own control laws).
 
     Raises
     ------
@@ -456,6 +518,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
         raise AircraftError(f"{root.where}: expected a JSBSim <fdm_config> aircraft file, "
                             f"got <{root.tag}>")
     assumptions = [
+        "flight control system imported at steady state: the pilot commands are the "
+        "controls (symfd.jsbsim.fcs)" if fcs else
         "flight control system not imported: the surface positions the aerodynamics read "
         "are the controls (no actuator lag, bias or feedback such as a yaw damper)",
         "aero/alphadot-rad_sec = aero/betadot-rad_sec = 0 (steady flight)",
@@ -468,16 +532,21 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
     aero = _aero_section(root, folders)
     definitions = {f.attrib["name"]: f for f in aero.findall("function") if "name" in f.attrib}
     declared = _declared_constants(root)
+    chain = None
+    if fcs:
+        channels, chain_declared, functions = flight_control_channels(
+            root, _system_folders(path, folders))
+        chain = FlightControl(channels)
+        definitions = {**functions, **definitions}
+        declared = chain_constants(chain, {**chain_declared, **declared})
     constants = {**declared, **metric_props}
     referenced = _referenced(aero, definitions)
     assumptions.extend(f"{p} = {declared[p]!r}, its declared value, held constant"
                        for p in sorted({p for p, _ in referenced}) if p in declared
                        and not p.startswith("fcs/"))
-    fcs = sorted({p for p, _ in referenced if p.startswith("fcs/")})
-    controls, control_props = _controls(root, fcs, assumptions)
     settings, setting_props = [], {}
     for prop, _ in referenced:
-        if prop in _SETTING_PROPERTIES:
+        if prop in _SETTING_PROPERTIES and not (chain is not None and chain.provides(prop)):
             settings.append(Setting(_SETTING_PROPERTIES[prop], 0.0, f"JSBSim {prop}"))
             setting_props[prop] = _SETTING_PROPERTIES[prop]
             assumptions.append(f"{prop} is the setting {_SETTING_PROPERTIES[prop]}, default 0"
@@ -485,15 +554,25 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+
+    def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
+        return JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
+                          constants, control_props, setting_props, geometry.b / FT,
+                          geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
+                          tuple(assumptions), chain)
+
+    if chain is None:
+        fcs_props = sorted({p for p, _ in referenced if p.startswith("fcs/")})
+        controls, control_props = _controls(root, fcs_props, assumptions)
+    else:
+        controls, control_props = _chain_inputs(chain, [p for p, _ in referenced], settings,
+                                                setting_props, build, assumptions)
     reference = _reference_condition(mass, geometry)
     assumptions.append(f"reference condition (report, generated C): {REFERENCE_ALTITUDE:g} m "
                        f"and {reference['airspeed']:.6g} m/s, the speed of C_L = "
                        f"{REFERENCE_LIFT_COEFFICIENT:g} there")
-    model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
-                       constants, control_props, setting_props, geometry.b / FT,
-                       geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
-                       tuple(assumptions))
-    if propulsion is not None:
+    model = build(control_props)
+    if propulsion is not None and THROTTLE not in {c.name for c in controls}:
         controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=1.0, role="thrust",
                                 description="JSBSim fcs/throttle-pos-norm of every engine"))
     _dry_run(model, controls, settings)
@@ -503,4 +582,3 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                         source=str(path), description=f"imported from JSBSim {path.name}",
                         reference_condition=reference)
     return JSBSimImport(aircraft, tuple(assumptions), path)
-

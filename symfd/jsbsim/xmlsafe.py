@@ -2,8 +2,10 @@
 
 JSBSim aircraft files come from others, so they are read as data only:
 
-- a ``<!DOCTYPE ...>`` or any entity declaration is refused (no entity
-  expansion, no external entities);
+- a ``<!DOCTYPE ...>`` naming an external DTD, an external or parameter entity, and
+  any entity whose value is longer than :data:`MAX_ENTITY_CHARS` or holds markup or
+  references are refused: only short literal text entities are expanded (as in the
+  package's ``systems/GNCUtilities.xml``), which bounds the expansion;
 - nothing is fetched: ``<input>`` elements (JSBSim's network input) are kept as
   plain data and never evaluated; ``file=`` attributes are resolved by
   :func:`resolve_include` only inside the allowed folders;
@@ -23,6 +25,8 @@ __all__ = ["MAX_XML_BYTES", "Node", "parse_xml", "resolve_include"]
 
 MAX_XML_BYTES = 1 << 23
 """Largest XML file read [bytes] (8 MiB; the largest shipped JSBSim file has about 1 MiB)."""
+MAX_ENTITY_CHARS = 32
+"""Longest value of an internal text entity [characters]."""
 
 
 @dataclass(eq=False)
@@ -72,13 +76,19 @@ class Node:
             ) from None
 
 
+def _literal_entity(parameter: int, value: str | None) -> bool:
+    """A general internal entity of short literal text (no markup, no references)."""
+    return not parameter and value is not None and len(value) <= MAX_ENTITY_CHARS and not any(
+        c in value for c in "&<%")
+
+
 def parse_xml(path: Path) -> Node:
-    """The root element of the XML file ``path``, parsed without DTDs or entities.
+    """The root element of the XML file ``path``, parsed without DTDs or external entities.
 
     Raises
     ------
     AircraftError
-        Missing or too large file, malformed XML, a DOCTYPE or entity declaration.
+        Missing or too large file, malformed XML, an external DTD or a refused entity.
     """
     if not path.is_file():
         raise AircraftError(f"{path}: no such JSBSim file; expected an existing XML file")
@@ -94,7 +104,7 @@ def parse_xml(path: Path) -> Node:
 
     def refuse(what: str) -> None:
         raise AircraftError(f"{name}:{parser.CurrentLineNumber}: {what} refused; expected a "
-                            "JSBSim file without DTD or entities")
+                            "JSBSim file without external DTD or entities")
 
     def start(tag: str, attrib: dict[str, str]) -> None:
         node = Node(tag, dict(attrib), name, parser.CurrentLineNumber)
@@ -111,8 +121,12 @@ def parse_xml(path: Path) -> Node:
     parser.StartElementHandler = start
     parser.EndElementHandler = end
     parser.CharacterDataHandler = chars
-    parser.StartDoctypeDeclHandler = lambda *a: refuse("<!DOCTYPE>")
-    parser.EntityDeclHandler = lambda *a: refuse("<!ENTITY>")
+    parser.StartDoctypeDeclHandler = lambda _, system, public, __: (
+        refuse("<!DOCTYPE> with an external DTD") if system or public else None)
+    parser.EntityDeclHandler = lambda entity, parameter, value, *_: (
+        None if _literal_entity(parameter, value) else refuse(
+            f"<!ENTITY {entity}> (only literal text of at most {MAX_ENTITY_CHARS} characters "
+            "is expanded)"))
     parser.ExternalEntityRefHandler = lambda *a: refuse("an external entity")
     try:
         parser.Parse(data, True)
