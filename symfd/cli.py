@@ -974,6 +974,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "assumes", description=cmd_import_jsbsim.__doc__)
     jsb.add_argument("aircraft", help="jsbsim:NAME (installed jsbsim package) or an .xml file")
     jsb.add_argument("--out", metavar="FILE.toml", help="write the symfd aircraft file")
+    jsb.add_argument("--surfaces", action="store_true", help="the surface positions are the "
+                     "controls (the flight-control chain is not imported)")
     jsb.set_defaults(func=cmd_import_jsbsim)
 
     from symfd.ocp import command as ocp_command
@@ -989,7 +991,7 @@ def cmd_import_jsbsim(args: argparse.Namespace) -> int:
     from symfd.jsbsim import import_jsbsim
     from symfd.jsbsim.tomlfile import aircraft_toml
 
-    imported = import_jsbsim(args.aircraft)
+    imported = import_jsbsim(args.aircraft, fcs=not args.surfaces)
     a = imported.aircraft
     print(f"{a.name} ({imported.source}): mass {a.mass:.6g} kg, Ixx {a.Ixx:.6g}, "
           f"Iyy {a.Iyy:.6g}, Izz {a.Izz:.6g}, Ixz {a.Ixz:.6g} kg*m^2")

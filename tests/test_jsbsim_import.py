@@ -55,7 +55,7 @@ def pair(request, tmp_path_factory):
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
-    return fdm, import_jsbsim(xml)
+    return fdm, import_jsbsim(xml, fcs=False)
 
 
 STATES = {
@@ -192,7 +192,7 @@ def test_table_lookup_clamps_and_interpolates(tmp_path):
 
 
 @pytest.mark.parametrize("text, construct", [
-    ('<!DOCTYPE x [<!ENTITY e "boom">]><fdm_config/>', "DOCTYPE"),
+    ('<!DOCTYPE x SYSTEM "evil.dtd"><fdm_config/>', "DOCTYPE"),
     ("<fdm_config", "malformed"),
 ])
 def test_unsafe_or_malformed_xml_refused(tmp_path, text, construct):
@@ -258,7 +258,7 @@ def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):
 
     assert main(["import-jsbsim", "jsbsim:c172x"]) == 0
     out = capsys.readouterr().out
-    assert "alphadot" in out and "stall_hyst_norm" in out and "elevator_pos_rad" in out
+    assert "alphadot" in out and "stall_hyst_norm" in out and "elevator_cmd_norm" in out
     assert main(["import-jsbsim", "jsbsim:Camel"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
@@ -274,7 +274,7 @@ def turbine_pair(request, tmp_path_factory):
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
-    return fdm, import_jsbsim(xml)
+    return fdm, import_jsbsim(xml, fcs=False)
 
 
 @pytest.mark.parametrize("throttle, h, mach", [(0.3, 3000, 0.3), (0.8, 25000, 0.7),
@@ -470,7 +470,7 @@ def test_small_aircraft_against_closed_forms(tmp_path):
     C_m = de^2 / max(0.5, |beta|) below alpha = 0.1, moved from AERORP to the c.g."""
     xml = tmp_path / "tiny.xml"
     xml.write_text(_TINY)
-    aircraft = load_aircraft(xml)
+    aircraft = import_jsbsim(xml, fcs=False).aircraft
     assert aircraft.control_names == ("elevator_pos_rad",)
     assert (aircraft.controls[0].min, aircraft.controls[0].max) == (-0.3, 0.2)
     assert aircraft.mass == pytest.approx(3000 * 0.45359237, rel=1e-15)

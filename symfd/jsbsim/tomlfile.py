@@ -6,8 +6,9 @@
 array ``[tag, {attributes}, "text", children...]`` (the attribute table and the
 text only when present), e.g. ``["product", ["property", "aero/qbar-area"],
 ["value", "0.25"]]``, so the file can be read, edited and versioned and still means
-exactly what the XML meant. The recorded assumptions are in ``[aero] assumptions``
-and in the file's header comment.
+exactly what the XML meant; ``[aero] fcs``, when the flight-control chain was imported,
+holds its channels in execution order the same way. The recorded assumptions are in
+``[aero] assumptions`` and in the file's header comment.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 
 from symfd.aircraft import Aircraft
 from symfd.jsbsim.aero import AxisFunctions, JSBSimAero
+from symfd.jsbsim.fcs import FlightControl
 from symfd.jsbsim.propulsion import Turbine, TurbinePropulsion
 from symfd.jsbsim.xmlsafe import Node
 
@@ -100,6 +102,7 @@ def _mass(a: Aircraft) -> dict[str, Any]:
 
 
 def _aero(model: JSBSimAero, assumptions: Sequence[str]) -> dict[str, Any]:
+    chain = {} if model.fcs is None else {"fcs": [tree_data(c) for c in model.fcs.channels]}
     return {
         "kind": "jsbsim", "force_axes": model.force_axes, "moment_axes": model.moment_axes,
         "cg": [_q(c, "m") for c in model.cg], "assumptions": list(assumptions),
@@ -107,6 +110,7 @@ def _aero(model: JSBSimAero, assumptions: Sequence[str]) -> dict[str, Any]:
         "control_properties": {p: [c, s, m] for p, (c, s, m) in model.control_properties.items()},
         "setting_properties": dict(model.setting_properties),
         "definitions": {k: tree_data(v) for k, v in model.definitions.items()},
+        **chain,
     }
 
 
@@ -179,7 +183,7 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
 
     keys = ("kind", "force_axes", "moment_axes", "cg", "constants", "control_properties",
             "setting_properties", "definitions", "axes")
-    _keys(t, "aero", fail, keys, ("assumptions",))
+    _keys(t, "aero", fail, keys, ("assumptions", "fcs"))
     if t["force_axes"] not in ("wind", "stability", "body", "axial_normal"):
         fail("aero.force_axes", f"expected wind, stability, body or axial_normal, got "
                                 f"{t['force_axes']!r}")
@@ -214,7 +218,8 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
         {k: float(v) for k, v in t["constants"].items()}, controls,
         {k: str(v) for k, v in t["setting_properties"].items()}, geometry.b / FT,
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
-        tuple(str(a) for a in t.get("assumptions", ())))
+        tuple(str(a) for a in t.get("assumptions", ())), None if "fcs" not in t else FlightControl(
+            data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"])))
     return model
 
 
