@@ -178,6 +178,14 @@ class JSBSimAero:
         chain = self.fcs.resolver(resolve, record) if self.fcs is not None else None
         return resolve
 
+    def property_value(self, inp: AeroInput, name: str,
+                       overrides: Mapping[str, Scalar] | None = None) -> Scalar:
+        """The value of property ``name`` at ``inp`` (JSBSim units), e.g. a surface
+        position the flight-control chain computes from the commands."""
+        props = self.properties(inp)
+        props.update(overrides or {})
+        return self._resolver(props)(name, Node("property", {}, "<request>", 0, text=name))
+
     @staticmethod
     def _sum(nodes: tuple[Node, ...], resolve: Any) -> Scalar:
         total: Scalar = 0.0

@@ -79,8 +79,9 @@ COMMANDS: dict[str, tuple[float, float, str | None]] = {
     "fcs/center-brake-cmd-norm": (0.0, 1.0, "none"),
 }
 """Pilot-command properties of ``FGFCS`` -> (lower, upper limit, role). Role None: inferred
-from the model (elevator, aileron, rudder); ``"none"``: held in trim (JSBSim's trim
-moves neither the trim commands nor the configuration)."""
+from the model (elevator, aileron, rudder); ``"none"``: held in trim (JSBSim's do_trim
+holds the roll and yaw trims and the configuration; it trims the pitch axis with the
+pitch-trim command, symfd with the elevator command)."""
 
 THROTTLE_COMMAND = "fcs/throttle-cmd-norm"
 THROTTLE_POSITION = "fcs/throttle-pos-norm"
@@ -218,6 +219,9 @@ class _Frame:
                     value = self.read(sibling, node, position) * scale
                     return bk.fabs(value) if kind == "mag" else value
             self.record.add(f"{name}: written by no flight-control component; 0, as in JSBSim")
+            return 0.0
+        if name == "gear/wow" or (name.startswith("gear/unit[") and name.endswith("]/WOW")):
+            self.record.add(f"{name} = 0: airborne (no ground contact in steady flight)")
             return 0.0
         if name.startswith(THROTTLE_POSITION):
             return self.outer(THROTTLE_COMMAND + name[len(THROTTLE_POSITION):], node)
@@ -590,7 +594,8 @@ class FlightControl:
     def provides(self, name: str) -> bool:
         """Whether the chain (or ``FGFCS`` for it) gives the value of property ``name``."""
         return (name in self.writers or _surface(name) is not None
-                or name.startswith(THROTTLE_POSITION)
+                or name.startswith(THROTTLE_POSITION) or name == "gear/wow"
+                or (name.startswith("gear/unit[") and name.endswith("]/WOW"))
                 or name in _AIRSPEEDS)
 
     def resolver(self, outer: Resolver, trace: Trace | None = None) -> Resolver:

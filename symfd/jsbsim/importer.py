@@ -464,9 +464,14 @@ def _command_control(prop: str, assumptions: list[str]) -> Control:
     """The control of a pilot-command property, limited as the command is normalized."""
     lo, hi, role = COMMANDS.get(prop, (0.0, 1.0, "thrust"))
     name = command_name(prop)
-    if role == "none":
-        assumptions.append(f"control {name} ({prop}): JSBSim's trim does not move it; role "
-                           f"'none', held in trim (at 0 unless set)")
+    if prop == "fcs/pitch-trim-cmd-norm":
+        assumptions.append(f"control {name} ({prop}): role 'none', held in trim (at 0 unless "
+                           "set); symfd trims the pitch axis with the elevator command, JSBSim's "
+                           "do_trim with this one (FGTrim: qdot by pitch trim), the same trim "
+                           "where the chain adds the two")
+    elif role == "none":
+        assumptions.append(f"control {name} ({prop}): role 'none', held in trim (at 0 unless "
+                           "set), as in JSBSim's do_trim")
     return Control(name=name, unit="-", min=lo, max=hi, role=role,
                    description=f"JSBSim {prop}" + (" of every engine" if name == "throttle"
                                                    else ""))

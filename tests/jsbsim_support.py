@@ -1,0 +1,84 @@
+"""JSBSim helpers shared by the JSBSim test files: stripped sandbox copies of the
+shipped aircraft (no sockets, no files written), the symfd input of JSBSim's state and
+JSBSim's trim on a non-rotating spherical planet."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from symfd.aircraft.aero import AeroInput
+from symfd.jsbsim.aero import FT, PSF, SLUG
+
+jsbsim = pytest.importorskip("jsbsim")
+
+_IN = 0.0254
+_NETWORK = [r"<!--.*?-->", r"<input\b[^>]*\bport=[^>]*/>", r"<input\b[^>]*\bport=[^>]*>.*?</input>",
+            r"<output\b[^>]*\btype=[^>]*/>", r"<output\b[^>]*\btype=[^>]*>.*?</output>"]
+
+
+def _sandbox(name: str, tmp: Path) -> Path:
+    """A copy of the JSBSim root with aircraft ``name`` stripped of sockets and outputs."""
+    root = Path(jsbsim.get_default_root_dir())
+    dst = tmp / "aircraft" / name
+    shutil.copytree(root / "aircraft" / name, dst)
+    xml = dst / f"{name}.xml"
+    text = xml.read_text()
+    for pattern in _NETWORK:
+        text = re.sub(pattern, "", text, flags=re.S)
+    assert "port=" not in text
+    xml.write_text(text)
+    for folder in ("engine", "systems"):
+        (tmp / folder).symlink_to(root / folder)
+    return xml
+
+
+def _symfd_input(fdm, aircraft) -> tuple[AeroInput, dict]:
+    """The AeroInput of JSBSim's current state (air data, surfaces, c.g.), and the
+    properties symfd fixes by assumption (alphadot, h/b), taken from JSBSim."""
+    g = fdm.get_property_value
+    controls = {c: g(p) / s for p, (c, s, mag) in aircraft.aero.control_properties.items()
+                if not mag}
+    if "throttle" in aircraft.control_names:
+        controls["throttle"] = g("fcs/throttle-pos-norm[0]")
+    settings = {s: g(p) for p, s in aircraft.aero.setting_properties.items()}
+    cg = [(g("metrics/aero-rp-x-in") - g("inertia/cg-x-in")) * _IN,
+          (g("inertia/cg-y-in") - g("metrics/aero-rp-y-in")) * _IN,
+          (g("metrics/aero-rp-z-in") - g("inertia/cg-z-in")) * _IN]
+    inp = AeroInput(
+        airspeed=g("velocities/vt-fps") * FT, alpha=g("aero/alpha-rad"),
+        beta=g("aero/beta-rad"), p=g("velocities/p-aero-rad_sec"),
+        q=g("velocities/q-aero-rad_sec"), r=g("velocities/r-aero-rad_sec"),
+        mach=g("velocities/mach"), density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
+        speed_of_sound=g("atmosphere/a-fps") * FT, qbar=g("aero/qbar-psf") * PSF,
+        altitude=g("position/h-sl-ft") * FT, controls=controls, settings=settings, cg=cg)
+    fixed = ("aero/alphadot-rad_sec", "aero/betadot-rad_sec", "aero/h_b-mac-ft",
+             "aero/h_b-cg-ft", "velocities/p-rad_sec", "velocities/q-rad_sec",
+             "velocities/r-rad_sec")
+    return aircraft.complete_input(inp), {p: g(p) for p in fixed}
+
+
+_G_FT = "accelerations/gravity-ft_sec2"
+
+
+def _jsbsim_level_trim(fdm, tmp: Path, h_ft: float, mach: float) -> None:
+    """JSBSim's full trim on a non-rotating spherical planet, point-mass gravity."""
+    planet = tmp / "sphere.xml"
+    planet.write_text('<?xml version="1.0"?><planet name="sphere">'
+                      '<equatorial_radius unit="FT">20925646.32546</equatorial_radius>'
+                      '<polar_radius unit="FT">20925646.32546</polar_radius>'
+                      '<rotation_rate unit="RAD/SEC">0</rotation_rate>'
+                      '<GM unit="FT3/SEC2">14.0764417572E15</GM><J2>0</J2></planet>')
+    assert fdm.load_planet(str(planet), False)
+    fdm["simulation/gravity-model"] = 0
+    fdm["ic/h-sl-ft"] = h_ft
+    fdm["ic/mach"] = mach
+    fdm["ic/gamma-deg"] = 0.0
+    fdm["gear/gear-cmd-norm"] = 0.0
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()
+    fdm["gear/gear-pos-norm"] = 0.0
+    fdm.do_trim(1)
