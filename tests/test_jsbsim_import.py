@@ -179,14 +179,18 @@ def _reference_trim(aircraft):
 
 def test_coverage_of_shipped_aircraft(capsys):
     """Import every shipped aircraft and trim it at a reference condition: each loads (and
-    trims, to 1e-8), or fails naming the construct and file:line, or the bad data."""
-    rows = {"trimmed": [], "loaded": [], "unsupported": [], "rejected": []}
+    trims, to 1e-8), or fails naming the construct and file:line, or the bad data. An
+    aircraft whose flight-control chain is unsupported is also tried with its surfaces as
+    the controls (``fcs=False``)."""
+    rows = {"trimmed": [], "surfaces trimmed": [], "loaded": [], "unsupported": [],
+            "rejected": []}
     for name in shipped_aircraft():
         try:
             aircraft = import_jsbsim(f"jsbsim:{name}").aircraft
         except UnsupportedConstructError as exc:
             assert exc.construct and re.search(r":\d+$", exc.where)
-            rows["unsupported"].append(f"{name} ({exc.construct})")
+            key = "surfaces trimmed" if _trims_with_surfaces(name) else "unsupported"
+            rows[key].append(f"{name} ({exc.construct})")
             continue
         except AircraftError as exc:
             assert str(exc).strip()
@@ -203,7 +207,16 @@ def test_coverage_of_shipped_aircraft(capsys):
         for key, names in rows.items():
             print(f"  {key}: {', '.join(names)}")
     assert sum(len(v) for v in rows.values()) == len(shipped_aircraft())
-    assert {"c172x", "737", "f16", "A320"} <= set(rows["trimmed"])
+    assert {"c172x", "737", "A320"} <= set(rows["trimmed"])
+    assert any(row.startswith("f16 ") for row in rows["surfaces trimmed"])
+
+
+def _trims_with_surfaces(name: str) -> bool:
+    try:
+        return _reference_trim(import_jsbsim(f"jsbsim:{name}", fcs=False).aircraft
+                               ).max_residual < 1e-8
+    except SymfdError:
+        return False
 
 
 def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):

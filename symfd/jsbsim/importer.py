@@ -11,14 +11,24 @@ What is imported, and how (every approximation is an entry of
   content about the total c.g. (tank own inertia 0 for liquid fuel);
 - **aerodynamics**: :class:`symfd.jsbsim.aero.JSBSimAero`, moments transferred
   from ``AERORP`` to the c.g., which is the runtime parameter ``x_cg, y_cg, z_cg``;
-- **controls**: every ``fcs/...`` property the aerodynamics read is a control in
-  its unit (``-rad`` and ``-deg`` an angle in rad, else a fraction), limited by
+- **flight control** (default, ``fcs=True``): the ``<system>``, ``<autopilot>`` and
+  ``<flight_control>`` channels (included files from the aircraft's ``Systems/`` folder or
+  the package's ``systems/``) at JSBSim's steady state (:mod:`symfd.jsbsim.fcs`); the
+  aerodynamics read the surfaces the chain computes, feedback on the air data and body
+  rates included. The controls are the pilot commands the chain reads
+  (:data:`symfd.jsbsim.fcs.COMMANDS`, ``[-1, 1]`` or ``[0, 1]``; every
+  ``fcs/throttle-cmd-norm[n]`` is the one ``throttle``); elevator, aileron and rudder
+  commands get inferred roles, the trim, flap, speedbrake and spoiler commands role
+  ``none`` (held in trim); ``gear/gear-cmd-norm`` is the setting ``gear_cmd_norm``.
+  Every steady-state or removed dynamic element is a recorded assumption naming its
+  ``file:line``;
+- **controls** with ``fcs=False``: every ``fcs/...`` property the aerodynamics read is a
+  control in its unit (``-rad`` and ``-deg`` an angle in rad, else a fraction), limited by
   the ``clipto`` of the flight-control component writing it (or the range of an
   ``aerosurface_scale``, or the positions of a ``kinematic``); its role is inferred
   from the model, except that a control deploying one way only (lower limit >= 0:
-  flaps, speedbrakes, spoilers) has role ``none`` and is held in trim. The flight-control
-  chain itself (commands, mixing, actuator lags and biases, feedback such as yaw
-  dampers) is not imported: the surfaces are the inputs;
+  flaps, speedbrakes, spoilers) has role ``none`` and is held in trim; the chain itself
+  is not imported (for designing one's own control laws);
 - **propulsion**: turbines without afterburner and with ``direct`` thrusters at
   steady state, one throttle control (:mod:`symfd.jsbsim.propulsion`); any other
   engine (piston and propeller, rocket, augmented turbine) leaves the aircraft
@@ -26,9 +36,9 @@ What is imported, and how (every approximation is an entry of
 - ``aero/stall-hyst-norm`` (stall hysteresis, a discrete memory) and
   ``gear/gear-pos-norm`` become settings, default 0 (unstalled branch, gear up).
 
-Files are read only from the aircraft's folder (and, for an aircraft of the
-installed ``jsbsim`` package, its ``aircraft``, ``engine`` and ``systems``
-folders); ``<input>`` elements (network sockets) are never evaluated.
+Files are read only from the aircraft's folder (its ``Engines/`` and ``Systems/``) and
+the installed ``jsbsim`` package's ``engine`` and ``systems`` folders; ``<input>``
+elements (network sockets) are never evaluated.
 """
 
 from __future__ import annotations
