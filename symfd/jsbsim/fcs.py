@@ -307,6 +307,8 @@ class _Frame:
         if clip.attrib.get("type") == "cyclic":
             raise UnsupportedConstructError("<clipto type='cyclic'>", clip.where)
         lo, hi = self.param(clip, "min", k), self.param(clip, "max", k)
+        if not bk.is_casadi(lo, hi) and hi < lo:     # FGFCSComponent::Clip ignores it
+            return value
         return _clamp(value, lo, hi)
 
     def note_dynamics(self, node: Node, what: str) -> None:
@@ -590,6 +592,22 @@ class FlightControl:
         for k, node in enumerate(self.components):
             for prop in _outputs(node):
                 self.writers.setdefault(prop, []).append(k)
+
+    def check_throttle_positions(self) -> None:
+        """Refuse a chain that writes ``fcs/throttle-pos-norm``: the imported engines read
+        the throttle command (``FGFCS`` copies it to the position).
+
+        Raises
+        ------
+        UnsupportedConstructError
+            Naming the writing component and its ``file:line``.
+        """
+        for name, writers in self.writers.items():
+            if name.startswith(THROTTLE_POSITION):
+                node = self.components[writers[-1]]
+                raise UnsupportedConstructError(
+                    f"{name} written by the flight-control chain", node.where,
+                    "the imported engines read the throttle command")
 
     def provides(self, name: str) -> bool:
         """Whether the chain (or ``FGFCS`` for it) gives the value of property ``name``."""

@@ -569,6 +569,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    if chain is not None and propulsion is not None:
+        chain.check_throttle_positions()
 
     def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
         return JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
