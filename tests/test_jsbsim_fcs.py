@@ -511,3 +511,12 @@ def test_737_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach):
     assert float(aircraft.aero.property_value(inp, "fcs/elevator-pos-rad")) == pytest.approx(
         g("fcs/elevator-pos-rad"), rel=1e-12)
     assert math.isfinite(result.max_residual) and result.max_residual < 1e-8
+
+
+def test_autopilot_switched_off_is_exact_and_unrecorded():
+    """The c172x's autopilot (c172ap.xml) feeds its elevator command into the pitch summer;
+    switched off (ap/altitude_hold = 0, its declared value) the switch selects 0 at import,
+    the altitude-hold PID integrates 0 and nothing about it is assumed."""
+    imported = import_jsbsim("jsbsim:c172x")
+    assert not [a for a in imported.assumptions if "c172ap.xml" in a]
+    assert any("c172x.xml" in a and "elevator-actuator" in a for a in imported.assumptions)

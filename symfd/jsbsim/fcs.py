@@ -27,10 +27,11 @@ The steady state of each component is the one JSBSim computes with its trim flag
 - ``lag_filter`` (gain 1), ``lead_lag_filter`` (``c2/c4``), ``second_order_filter``
   (``c3/c6``): their steady gains; ``washout_filter``: 0;
 - ``pid``: ``kp`` times the input (``kd`` times ``pvdot`` when given; the derivative of
-  a constant input is 0); its integral is held at its initial 0: JSBSim integrates only
-  while the ``trigger`` is 0, so with a trigger (non-zero in flight) this is exact;
-  without one, or an ``integrator`` (always integrating: no steady state unless its
-  input is 0), the component is removed (output 0) and the loop it closes with it;
+  a constant input is 0); its integral is held at its initial 0: exact when the input is
+  0 (an autopilot mode switched off), and with a ``trigger`` (JSBSim integrates only while
+  it is 0) where the trigger is non-zero; without one, or an ``integrator`` (always
+  integrating: no steady state unless its input is 0), the component is removed (output
+  0) and the loop it closes with it;
 - ``sensor``: ``gain``, ``bias`` (noise off, lag at its steady state);
 - ``clipto`` with numbers or properties, ``<input>`` with a ``-`` prefix, ``<delay>``.
 
@@ -534,10 +535,10 @@ def _pid(f: _Frame, node: Node, k: int) -> Scalar:
         f.record.add(f"{where}: integrating with no trigger, no steady state unless its input "
                      "is 0; removed (output 0) with the loop it closes; modes without it")
         return 0.0
-    if integrating:
+    x = f.one_input(node, k)
+    if integrating and (bk.is_casadi(x) or x != 0):    # the integral of 0 stays 0
         f.record.add(f"{where}: integral held at its initial 0 (JSBSim integrates only while "
                      f"the trigger {node.find('trigger').text.strip()} is 0)")
-    x = f.one_input(node, k)
     kp, kd = f.param(node, "kp", k, 0.0), f.param(node, "kd", k, 0.0)
     rate = f.signed(node.find("pvdot").text, node.find("pvdot"), k) \
         if node.find("pvdot") is not None else 0.0
