@@ -445,25 +445,28 @@ def test_f16_pitch_loop_is_named_and_its_roll_chain_equals_jsbsim(tmp_path):
 # --- trim against JSBSim's do_trim, the commands compared ------------------------------------
 
 
-@pytest.fixture(scope="module")
-def jet(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("fcs_trim_737")
-    xml = _sandbox("737", tmp)
+@pytest.fixture(scope="module", params=["737", "A320"])
+def jet(request, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp(f"fcs_trim_{request.param}")
+    xml = _sandbox(request.param, tmp)
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
-    assert fdm.load_model("737")
+    assert fdm.load_model(request.param)
     return fdm, import_jsbsim(xml), tmp
 
 
-@pytest.mark.parametrize("h_ft, mach", [(15000.0, 0.5), (33000.0, 0.76)])
-def test_737_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach):
-    """symfd's trim of the 737 with its chain finds the pilot commands JSBSim's do_trim
-    finds (on a non-rotating sphere, point-mass gravity; JSBSim's pitch-trim command is
-    symfd's elevator command, the chain adds them): at JSBSim's trimmed state
+@pytest.mark.parametrize("h_ft, mach, attitude", [(15000.0, 0.5, "euler"),
+                                                   (33000.0, 0.76, "quaternion")])
+def test_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach, attitude):
+    """symfd's trim of the 737 and the A320 with their chains finds the pilot commands
+    JSBSim's do_trim finds (on a non-rotating sphere, point-mass gravity; JSBSim's
+    pitch-trim command is symfd's elevator command, the chain adds them): at JSBSim's
+    trimmed state
     symfd's u_dot, w_dot, q_dot equal JSBSim's reported ones (1e-6), and symfd's alpha,
     elevator command and throttle command differ from JSBSim's by the Newton step that
     JSBSim's residual (within its 1e-3 ft/s^2, 1e-4 rad/s^2 tolerance) leaves, 5 %; the
-    elevator position both give follows from the command through the chain."""
+    elevator position both give follows from the command through the chain. The trim
+    compared is of the Euler or the quaternion model."""
     import casadi as ca
 
     from symfd.atmosphere import ConstantAtmosphere
@@ -496,11 +499,15 @@ def test_737_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach):
     residual = ca.Function("trim_residual", [z], [derivatives(z)], ["z"], ["r"])
     jacobian = ca.Function("trim_jacobian", [z], [ca.jacobian(derivatives(z), z)], ["z"], ["J"])
     # JSBSim trims q_dot with the pitch-trim command (elevator command 0), symfd with the
-    # elevator command; the 737's chain adds the two (fcs/pitch-trim-sum)
+    # elevator command; both chains add the two (fcs/pitch-trim-sum)
     assert g("fcs/elevator-cmd-norm") == 0.0
     z_j = [g("aero/alpha-rad"), g("fcs/pitch-trim-cmd-norm"), g("fcs/throttle-cmd-norm[0]")]
-    z_s = [result.outputs["alpha"], result.u[inputs.index("elevator_cmd_norm")],
-           result.u[inputs.index("throttle")]]
+    trimmed = result if attitude == "euler" else trim(
+        build_model(aircraft, attitude=attitude, atmosphere=air,
+                    parameters={"g": g(_G_FT) * FT}),
+        altitude=g("position/h-sl-ft") * FT, airspeed=speed)
+    z_s = [trimmed.outputs["alpha"], trimmed.u[inputs.index("elevator_cmd_norm")],
+           trimmed.u[inputs.index("throttle")]]
     r_j = residual(z_j).full().ravel()
     reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
                 g("accelerations/qdot-rad_sec2")]
@@ -510,7 +517,7 @@ def test_737_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach):
     inp, _ = _symfd_input(fdm, aircraft)
     assert float(aircraft.aero.property_value(inp, "fcs/elevator-pos-rad")) == pytest.approx(
         g("fcs/elevator-pos-rad"), rel=1e-12)
-    assert math.isfinite(result.max_residual) and result.max_residual < 1e-8
+    assert math.isfinite(trimmed.max_residual) and trimmed.max_residual < 1e-8
 
 
 def test_autopilot_switched_off_is_exact_and_unrecorded():
