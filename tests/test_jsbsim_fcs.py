@@ -408,8 +408,9 @@ def test_f16_pitch_loop_is_named_and_its_roll_chain_equals_jsbsim(tmp_path):
     """The f16's pitch law feeds back the pilot's normal load factor and the attitude,
     which an aerodynamic model's input does not carry: importing it names that property
     and f16.xml:line. Its roll law (roll-rate PID, whose trigger keeps the integral at 0 in
-    flight; Mach-scheduled aileron; flaperons with the calibrated-airspeed flap switch)
-    and its Mach/alpha leading-edge flap switch equal JSBSim at settled states."""
+    flight; Mach-scheduled aileron; flaperons with the calibrated-airspeed flap switch),
+    its Mach/alpha leading-edge flap switch and the calibrated and equivalent airspeeds
+    (subsonic, supersonic, above sea-level Mach 1) equal JSBSim at settled states."""
     xml = _sandbox("f16", tmp_path)
     with pytest.raises(UnsupportedConstructError, match="accelerations/n-pilot-z-norm") as info:
         import_jsbsim(xml)
@@ -428,10 +429,13 @@ def test_f16_pitch_loop_is_named_and_its_roll_chain_equals_jsbsim(tmp_path):
     fdm.set_debug_level(0)
     assert fdm.load_model("f16")
     names = ("fcs/aileron-pos-rad", "fcs/left-aileron-pos-rad", "fcs/flaperon-mix-rad",
-             "fcs/lef-pos-rad", "fcs/tef-pos-rad", "fcs/roll-rate-pid")
+             "fcs/lef-pos-rad", "fcs/tef-pos-rad", "fcs/roll-rate-pid", "velocities/vc-kts",
+             "velocities/ve-kts")
     for state, da in ((dict(h=5000, vt=350, alpha=4.0, beta=0.0, p=0.3, q=0.0, r=0.0), 0.3),
                       (dict(h=20000, vt=700, alpha=8.0, beta=1.0, p=-0.5, q=0.1, r=0.1), -0.6),
-                      (dict(h=30000, vt=950, alpha=2.0, beta=0.0, p=0.0, q=0.0, r=0.0), 0.1)):
+                      (dict(h=30000, vt=950, alpha=2.0, beta=0.0, p=0.0, q=0.0, r=0.0), 0.1),
+                      # supersonic, calibrated airspeed above sea-level Mach 1 (iterated)
+                      (dict(h=2000, vt=1400, alpha=1.0, beta=0.0, p=0.1, q=0.0, r=0.0), 0.2)):
         # the PID integrates while its trigger is 0, i.e. in the initial frames before the
         # airspeed is computed; its integral is set back to its initial 0
         _settled(fdm, state, {"fcs/aileron-cmd-norm": da, "fcs/speedbrake-cmd-norm": 0.0},
