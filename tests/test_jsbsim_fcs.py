@@ -322,7 +322,7 @@ def test_toml_round_trip_keeps_the_chain(tiny, tmp_path):
     ("<gyro name='g'><input>velocities/p-aero-rad_sec</input></gyro>", "<gyro>"),
     ("<summer name='loop-a'><input>fcs/loop-b</input></summer>"
      "<summer name='loop-b'><input>fcs/loop-a</input></summer>",
-     "a flight-control loop through algebraic components"),
+     "an algebraic flight-control loop"),
     ("<sensor name='q'><input>aero/alpha-rad</input><quantization><bits>8</bits>"
      "</quantization></sensor>", "<sensor> with <quantization>"),
 ])

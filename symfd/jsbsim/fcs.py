@@ -42,8 +42,9 @@ nobody writes them; ``fcs/throttle-pos-norm[n]`` is ``fcs/throttle-cmd-norm[n]``
 a component writes it. Every approximation an evaluation used is added to the
 :class:`Trace` given to :meth:`FlightControl.resolver`, naming the component and its
 ``file:line``. Other components (sensors with drift or quantization, accelerometers,
-gyros, waypoints, distributors, cyclic clips) and loops closed through algebraic
-components raise :class:`UnsupportedConstructError`.
+gyros, waypoints, distributors, cyclic clips) and loops whose steady state is an
+implicit equation (no integrating or washout element in them) raise
+:class:`UnsupportedConstructError`.
 """
 
 from __future__ import annotations
@@ -265,8 +266,9 @@ class _Frame:
         if k in self.pending:
             loop = [component_property(self.fcs.components[j])
                     for j in self.pending[self.pending.index(k):]]
-            raise UnsupportedConstructError("a flight-control loop through algebraic "
-                                            "components", node.where, " -> ".join(loop))
+            raise UnsupportedConstructError("an algebraic flight-control loop (its steady state "
+                                            "is an implicit equation)", node.where,
+                                            " -> ".join(loop))
         self.pending.append(k)
         try:
             value = self.component(node, k)
