@@ -129,7 +129,8 @@ def compiled(fun: ca.Function, model_hash: str, build: bool = True) -> ca.Functi
     source = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
     source.add(fun)
     text = source.dump()
-    key = hashlib.sha256("\n".join([model_hash, ca.CasadiMeta.version(), text]).encode()).hexdigest()
+    digest = hashlib.sha256("\n".join([model_hash, ca.CasadiMeta.version(), text]).encode())
+    key = digest.hexdigest()
     library = cache_dir() / f"{fun.name()}-{key[:32]}.so"
     if str(library) in _LOADED:
         return _LOADED[str(library)]
