@@ -1,0 +1,349 @@
+"""Imported JSBSim aircraft against JSBSim itself: turn trims and linear models.
+
+JSBSim runs on stripped temporary copies (:mod:`jsbsim_support`: no sockets, no
+files written) on a non-rotating spherical planet 1e4 times the Earth's radius with
+point-mass gravity and the standard g at the surface: its transport-rate and
+gravity-gradient terms (V/r, g/r, below 1e-9 of the terms kept) vanish, so its
+equations of motion are symfd's flat-Earth ones with JSBSim's local gravity and air.
+
+Two changes to both copies, so that both tools fly the same aircraft:
+
+- ``aero/alphadot-rad_sec`` and ``aero/betadot-rad_sec`` read as 0 (symfd's
+  declared steady-flight assumption; JSBSim takes them from the previous frame's
+  accelerations, which would mix the perturbations of a finite difference);
+- the f16 flies with zero thrust (its engine files with ``milthrust`` and
+  ``maxthrust`` 0), because on this branch symfd imports no afterburning turbine:
+  it trims in a glide, the flight-path angle taking the place of the throttle.
+
+Trims: JSBSim's ``do_trim`` (tFull = 1 level, tTurn = 5 turn: FGTrim.cpp sets
+``psidot = g tan(phi) / V``, the body rates ``psidot (-sin theta, cos theta sin phi,
+cos theta cos phi)``, and solves udot, vdot, wdot, pdot, qdot, rdot = 0 with alpha,
+throttle, pitch trim, beta, aileron and rudder at the given phi and gamma) against
+symfd's trim of the same conditions (turn rate given, phi held, the coordination
+equation n_y = 0 dropped so that beta is free as in JSBSim).
+
+Linear models: central differences of JSBSim's accelerations and Euler-angle rates
+about symfd's exact trim, on a copy without its flight control system (the surface
+positions are plain properties, set from outside: no actuator, no yaw damper, no
+feedback) against symfd's exact Jacobian, then eigenvalues and mode names.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+jsbsim = pytest.importorskip("jsbsim")
+
+from jsbsim_support import EARTH_RADIUS_FT, _sandbox, spherical_planet  # noqa: E402
+
+from symfd.aircraft.aero import AeroInput  # noqa: E402
+from symfd.atmosphere import GAMMA, R_AIR, Atmosphere, AtmosphereState  # noqa: E402
+from symfd.eom import build_model  # noqa: E402
+from symfd.jsbsim import import_jsbsim  # noqa: E402
+from symfd.jsbsim.aero import FT, SLUG  # noqa: E402
+from symfd.trim import trim  # noqa: E402
+
+RADIUS_FT = 1e4 * EARTH_RADIUS_FT
+G0_FT = 9.80665 / FT
+"""Standard gravity [ft/s^2]: the planet's GM is G0 R^2."""
+LBF = 4.4482216152605
+ACCELERATIONS = ("udot-ft_sec2", "vdot-ft_sec2", "wdot-ft_sec2", "pdot-rad_sec2",
+                 "qdot-rad_sec2", "rdot-rad_sec2")
+JSBSIM_TOLERANCE = np.array([1e-3 * FT] * 3 + [1e-4] * 3)
+"""FGTrim's tolerance per axis, udot, vdot, wdot [m/s^2] and pdot, qdot, rdot [rad/s^2]."""
+MASS_UNIT_GAP = abs(0.45359237 * 32.174049 / SLUG - 1.0)
+"""JSBSim's slug (1 lbf s^2/ft with its g = 32.174049 ft/s^2) against symfd's: 1.4e-8
+relative, so forces over mass differ by that much (1.6e-7 m/s^2 for lift at 1.15 g)."""
+STATES = ("u", "v", "w", "z", "p", "q", "r", "phi", "theta", "psi")
+"""The states compared (x and y are ignorable: nothing depends on them)."""
+
+AIRCRAFT = {
+    # name: thrust, held controls (the f16's speedbrake-pos-rad is written by no FCS
+    # component: always 0 in JSBSim), conditions (h [ft], Mach)
+    "737": dict(thrust=True, fix={}, level=(20000.0, 0.6), turns=[(20000.0, 0.6, 30.0),
+                                                                  (30000.0, 0.78, 25.0)]),
+    "f16": dict(thrust=False, fix={"speedbrake_pos_rad": 0.0}, level=(10000.0, 0.5),
+                turns=[(10000.0, 0.5, 30.0)]),
+}
+
+
+class _LocalAtmosphere(Atmosphere):
+    """JSBSim's air about one altitude: density and speed of sound and their slopes."""
+
+    def __init__(self, h0: float, rho: tuple[float, float], a: tuple[float, float]) -> None:
+        super().__init__("jsbsim_local", -math.inf, math.inf)
+        self.h0, self.rho, self.a = h0, rho, a
+
+    def _evaluate(self, h):
+        rho = self.rho[0] + self.rho[1] * (h - self.h0)
+        a = self.a[0] + self.a[1] * (h - self.h0)
+        t = a**2 / (GAMMA * R_AIR)
+        return AtmosphereState(t, rho * R_AIR * t, rho, a)
+
+
+def _fdm(name: str, tmp: Path, surfaces=(), **strip):
+    """JSBSim on a stripped copy; ``surfaces``: properties to create (at 0) before the
+    first frame, which without the FCS nothing else writes."""
+    xml = _sandbox(name, tmp, air_angle_rates=False, **strip)
+    fdm = jsbsim.FGFDMExec(str(tmp), None)
+    fdm.set_debug_level(0)
+    assert fdm.load_model(name)
+    for prop in surfaces:
+        fdm[prop] = 0.0
+    spherical_planet(fdm, tmp, RADIUS_FT, G0_FT * RADIUS_FT**2)
+    fdm["gear/gear-cmd-norm"] = 0.0
+    fdm["gear/gear-pos-norm"] = 0.0
+    fdm["propulsion/set-running"] = -1
+    return fdm, xml
+
+
+@pytest.fixture(scope="module")
+def cases(tmp_path_factory):
+    """name -> (name, JSBSim with its FCS, JSBSim without FCS, symfd import), each built
+    once per module."""
+    built: dict[str, tuple] = {}
+
+    def case(name: str) -> tuple:
+        if name not in built:
+            built[name] = _case(name, tmp_path_factory)
+        return built[name]
+
+    return case
+
+
+def _case(name: str, tmp_path_factory) -> tuple:
+    thrust = AIRCRAFT[name]["thrust"]
+    trim_fdm, xml = _fdm(name, tmp_path_factory.mktemp(f"trim_{name}"), thrust=thrust)
+    aircraft = import_jsbsim(xml).aircraft
+    plain_fdm, _ = _fdm(name, tmp_path_factory.mktemp(f"plain_{name}"),
+                        aircraft.aero.control_properties, thrust=thrust, fcs=False)
+    return name, trim_fdm, plain_fdm, aircraft
+
+
+def _air(fdm, h_ft: float) -> _LocalAtmosphere:
+    """JSBSim's atmosphere at h and its slopes (central differences over +-1 ft: the
+    standard atmosphere is smooth inside a layer)."""
+    g = fdm.get_property_value
+    values = []
+    for dh in (-1.0, 0.0, 1.0):
+        fdm["ic/h-sl-ft"] = h_ft + dh
+        fdm.run_ic()
+        values.append((g("atmosphere/rho-slugs_ft3") * SLUG / FT**3, g("atmosphere/a-fps") * FT))
+    (r0, a0), (r1, a1), (r2, a2) = values
+    return _LocalAtmosphere(h_ft * FT, (r1, (r2 - r0) / (2 * FT)), (a1, (a2 - a0) / (2 * FT)))
+
+
+def _symfd_model(fdm, aircraft, h_ft: float, attitude: str = "euler"):
+    air = _air(fdm, h_ft)
+    grav = fdm.get_property_value("accelerations/gravity-ft_sec2") * FT
+    return build_model(aircraft, attitude=attitude, atmosphere=air, parameters={"g": grav})
+
+
+def _free_controls(aircraft, fix) -> list[str]:
+    roles = aircraft.roles
+    return [c for c in (*roles.pitch, *roles.roll, *roles.yaw, *roles.thrust) if c not in fix]
+
+
+def _symfd_trim(model, name: str, h_ft: float, speed: float, phi: float, grav: float):
+    """symfd's trim of JSBSim's conditions: level (or gliding without thrust) flight, or
+    JSBSim's turn (turn rate g tan(phi)/V, phi held, beta free)."""
+    spec = AIRCRAFT[name]
+    free = [] if spec["thrust"] else ["gamma"]
+    if phi == 0.0:
+        return trim(model, altitude=h_ft * FT, airspeed=speed, fix=spec["fix"],
+                    maneuver="level" if spec["thrust"] else "climb", free=free)
+    return trim(model, altitude=h_ft * FT, airspeed=speed, maneuver="turn",
+                turn_rate=grav * math.tan(phi) / speed, fix={**spec["fix"], "phi": phi},
+                free=["n_y", *free])
+
+
+# ------------------------------------------------------------------------------ trims
+def _jsbsim_trim(fdm, h_ft: float, mach: float, phi: float, gamma: float) -> bool:
+    fdm["ic/h-sl-ft"] = h_ft
+    fdm["ic/mach"] = mach
+    fdm["ic/gamma-rad"] = gamma
+    fdm["ic/phi-rad"] = phi
+    for key in ("beta-rad", "psi-true-rad", "p-rad_sec", "q-rad_sec", "r-rad_sec"):
+        fdm[f"ic/{key}"] = 0.0
+    fdm.run_ic()
+    try:
+        fdm.do_trim(5 if phi else 1)
+    except jsbsim.TrimFailureError:
+        return False
+    return True
+
+
+def _jsbsim_point(fdm, model, aircraft) -> dict[str, float]:
+    """JSBSim's state and surface positions and throttle, by symfd name (SI)."""
+    g = fdm.get_property_value
+    x = {k: g(f"velocities/{k}-fps") * FT for k in "uvw"}
+    x.update({k: g(f"velocities/{k}-rad_sec") for k in "pqr"})
+    x.update({k: g(f"attitude/{k}-rad") for k in ("phi", "theta", "psi")})
+    x.update(x=0.0, y=0.0, z=-g("position/h-sl-ft") * FT)
+    for prop, (c, scale, magnitude) in aircraft.aero.control_properties.items():
+        if not magnitude:
+            x[c] = g(prop) / scale
+    if "throttle" in model.inputs.names:
+        x["throttle"] = g("fcs/throttle-pos-norm[0]")
+    return x
+
+
+def _thrust(aircraft, model, values: dict[str, float]) -> float:
+    """symfd's total thrust [lbf] at a point (its thrust model at the point's air data)."""
+    x = _vector(model.states.names, values)
+    u = _vector(model.inputs.names, values)
+    y = model.output_dict(x, u, model.default_parameters)
+    inp = AeroInput(airspeed=y["airspeed"], alpha=y["alpha"], beta=y["beta"], p=values["p"],
+                    q=values["q"], r=values["r"], mach=y["mach"], density=y["rho"],
+                    speed_of_sound=y["sound_speed"], qbar=y["qbar"], altitude=y["h"],
+                    controls={c: values[c] for c in aircraft.control_names},
+                    cg=aircraft.aero.cg)
+    return float(np.linalg.norm(np.ravel(aircraft.evaluate(aircraft.complete_input(inp))
+                                         .thrust))) / LBF
+
+
+def _vector(names, values: dict[str, float]) -> np.ndarray:
+    return np.array([values.get(n, 0.0) for n in names], dtype=float)
+
+
+class _Sensitivity:
+    """symfd's trim equations g(z) = 0 about JSBSim's trimmed point z_j: their residual
+    there, the Newton step -J^-1 g(z_j), and the bound sum_k |dy/dz J^-1|_k tol_k on any
+    quantity y given JSBSim's per-axis tolerance tol on the six body accelerations."""
+
+    def __init__(self, result, point: dict[str, float]) -> None:
+        from symfd.trim.problem import problem_for
+
+        model, spec = result.model, result.spec
+        problem = problem_for(model, spec)
+        self.free = list(problem.structure.free)
+        self.scale = problem.var_scale
+        params = problem.parameter_vector(spec)
+        z = ca.SX.sym("z", len(self.free))
+        g = problem._g_eq(z, params)
+        jacobian = ca.Function("trim_jacobian", [z], [g, ca.jacobian(g, z)], ["z"],
+                               ["g", "J"])
+        self.z_j = np.array([point[n] for n in self.free]) / self.scale
+        g_j, jac = (m.full() for m in jacobian(self.z_j))
+        self.residual = g_j.ravel()
+        self.inverse = np.linalg.inv(jac)
+        names, scales = problem._equation_names
+        self.equations = names
+        tol = np.zeros(len(names))
+        for i, name in enumerate(names):
+            if name in ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot"):
+                tol[i] = JSBSIM_TOLERANCE["uvwpqr".index(name[0])] / scales[i]
+        self.tolerance = tol
+        self.step = -(self.inverse @ self.residual) * self.scale
+        x = ca.SX.sym("x", model.nx)
+        u = ca.SX.sym("u", model.nu)
+        self._y = (model, ca.Function("outputs", [x, u], [model.h(x, u, result.p)],
+                                      ["x", "u"], ["y"]))
+
+    def bound(self, gradient: np.ndarray) -> float:
+        """The bound on a quantity of gradient ``gradient`` over the free variables (SI)."""
+        return float(np.abs((gradient * self.scale) @ self.inverse) @ self.tolerance)
+
+    def variable_bound(self, name: str) -> float:
+        gradient = np.zeros(len(self.free))
+        gradient[self.free.index(name)] = 1.0
+        return self.bound(gradient)
+
+    def output_gradient(self, name: str, values: dict[str, float]) -> np.ndarray:
+        """d(output)/d(free variables) at ``values`` (SI)."""
+        model, fun = self._y
+        x = ca.SX.sym("x", model.nx)
+        u = ca.SX.sym("u", model.nu)
+        y = fun(x, u)[model.outputs.names.index(name)]
+        xu = ca.vertcat(x, u)
+        grad = ca.Function("grad", [x, u], [ca.jacobian(y, xu)], ["x", "u"], ["dy"])
+        full = grad(_vector(model.states.names, values), _vector(model.inputs.names, values))
+        names = [*model.states.names, *model.inputs.names]
+        return np.array([float(full[0, names.index(n)]) for n in self.free])
+
+
+def _trim_cases():
+    """Turns (phi held: a state of the Euler model) and level flight in two forms."""
+    return [((name, *c), "euler") for name, spec in AIRCRAFT.items() for c in spec["turns"]] + [
+        ((name, *spec["level"], 0.0), form) for name, spec in AIRCRAFT.items()
+        for form in ("euler", "quaternion")]
+
+
+@pytest.mark.parametrize("condition, attitude", _trim_cases(),
+                         ids=lambda c: "-".join(map(str, c)) if isinstance(c, tuple) else c)
+def test_turn_trim_agrees_with_jsbsim_trim(cases, condition, attitude, capsys):
+    """symfd's exact trim of the imported aircraft against JSBSim's do_trim in the same
+    coordinated turn (and level flight), Euler and quaternion models.
+
+    (1) At JSBSim's trimmed state symfd's body accelerations equal JSBSim's reported
+    udot ... rdot to twice the gap between the two tools' slug times the load factor
+    (the dynamics agree); (2) JSBSim's residuals
+    are within its tolerance; (3) symfd's trim differs from JSBSim's by the Newton step
+    -J^-1 r of symfd's trim equations at JSBSim's point (to 5 %, the step's second-order
+    term); (4) every quantity (alpha, beta, theta, surfaces, throttle, thrust) differs by
+    at most the bound |dy/dz J^-1| tol that JSBSim's tolerance allows. Where JSBSim's
+    trim does not converge the case is skipped, saying so."""
+    name, h_ft, mach, phi_deg = condition
+    _, fdm, _, aircraft = cases(name)
+    phi = math.radians(phi_deg)
+    model = _symfd_model(fdm, aircraft, h_ft, attitude)
+    g = fdm.get_property_value
+    fdm["ic/mach"] = mach
+    fdm.run_ic()
+    speed = g("velocities/vt-fps") * FT
+    grav = g("accelerations/gravity-ft_sec2") * FT
+    result = _symfd_trim(model, name, h_ft, speed, phi, grav)
+    assert result.max_residual < 1e-9
+    euler = model if attitude == "euler" else _symfd_model(fdm, aircraft, h_ft)
+    if not _jsbsim_trim(fdm, h_ft, mach, phi, result.outputs["gamma"]):
+        pytest.skip(f"JSBSim's trim of the {name} does not converge at {h_ft:g} ft, Mach "
+                    f"{mach:g}, phi {phi_deg:g} deg" + ("" if AIRCRAFT[name]["thrust"] else
+                    " (no thrust: FGTrim declares udot untrimmable when the throttle has no "
+                    "effect and five axes are already in tolerance)"))
+    point = _jsbsim_point(fdm, euler, aircraft)
+    x_j, u_j = _vector(euler.states.names, point), _vector(euler.inputs.names, point)
+    xdot = np.ravel(euler.f(x_j, u_j, euler.default_parameters))
+    r_j = np.array([xdot[euler.states.names.index(k)] for k in "uvwpqr"])
+    reported = np.array([g(f"accelerations/{k}") for k in ACCELERATIONS])
+    reported[:3] *= FT
+    np.testing.assert_allclose(r_j, reported, rtol=0,
+                               atol=2 * MASS_UNIT_GAP * grav / math.cos(phi) + 1e-9)
+    assert np.all(np.abs(r_j) <= JSBSIM_TOLERANCE)
+    symfd_euler = result if attitude == "euler" else _symfd_trim(euler, name, h_ft, speed,
+                                                                 phi, grav)
+    sens = _Sensitivity(symfd_euler, point)
+    solution = {**symfd_euler.states, **symfd_euler.inputs}
+    z_s = np.array([solution[n] for n in sens.free])
+    np.testing.assert_allclose(z_s - sens.z_j * sens.scale, sens.step, rtol=0.05, atol=1e-9)
+    rows = []
+    quantities = [("alpha", "rad"), ("beta", "rad")]
+    for q, unit in quantities:
+        diff = result.outputs[q] - g(f"aero/{q}-rad")
+        bound = sens.bound(sens.output_gradient(q, point))
+        rows.append((q, diff, bound, unit))
+    for n in sens.free:
+        if n in aircraft.control_names or n == "theta":
+            rows.append((n, solution[n] - point[n], sens.variable_bound(n),
+                         "-" if n == "throttle" else "rad"))
+    if "throttle" in sens.free:
+        thrust_j = sum(g(f"propulsion/engine[{i}]/thrust-lbs")
+                       for i in range(len(aircraft.propulsion.engines)))
+        thrust_s = _thrust(aircraft, euler, solution)
+        slope = (_thrust(aircraft, euler, {**solution, "throttle": solution["throttle"] + 1e-4})
+                 - thrust_s) / 1e-4
+        rows.append(("thrust", thrust_s - thrust_j, abs(slope) * sens.variable_bound(
+            "throttle") + 1e-9 * thrust_j, "lbf"))
+    # JSBSim holds phi in a turn; its level trim (tFull) finds it (vdot), within 1e-9
+    assert symfd_euler.states["phi"] == pytest.approx(g("attitude/phi-rad"), abs=1e-9)
+    with capsys.disabled():
+        print(f"\n{name} {attitude} trim at {h_ft:g} ft, Mach {mach:g}, phi {phi_deg:g} deg "
+              f"(symfd - JSBSim, bound from JSBSim's tolerance):")
+        for q, diff, bound, unit in rows:
+            print(f"  {q:22s} {diff: .3e} {unit:4s} (bound {bound:.2e})")
+    for q, diff, bound, _ in rows:
+        assert abs(diff) <= 1.05 * bound + 1e-12, q
