@@ -46,6 +46,8 @@ from symfd.atmosphere import GAMMA, R_AIR, Atmosphere, AtmosphereState  # noqa: 
 from symfd.eom import build_model  # noqa: E402
 from symfd.jsbsim import import_jsbsim  # noqa: E402
 from symfd.jsbsim.aero import FT, SLUG  # noqa: E402
+from symfd.linearize import linearize  # noqa: E402
+from symfd.modes import classify_modes  # noqa: E402
 from symfd.trim import trim  # noqa: E402
 
 RADIUS_FT = 1e4 * EARTH_RADIUS_FT
@@ -65,7 +67,7 @@ STATES = ("u", "v", "w", "z", "p", "q", "r", "phi", "theta", "psi")
 AIRCRAFT = {
     # name: thrust, held controls (the f16's speedbrake-pos-rad is written by no FCS
     # component: always 0 in JSBSim), conditions (h [ft], Mach)
-    "737": dict(thrust=True, fix={}, level=(20000.0, 0.6), turns=[(20000.0, 0.6, 30.0),
+    "737": dict(thrust=True, fix={}, level=(21000.0, 0.62), turns=[(20000.0, 0.6, 30.0),
                                                                   (30000.0, 0.78, 25.0)]),
     "f16": dict(thrust=False, fix={"speedbrake_pos_rad": 0.0}, level=(10000.0, 0.5),
                 turns=[(10000.0, 0.5, 30.0)]),
@@ -347,3 +349,135 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, condition, attitude, capsys):
             print(f"  {q:22s} {diff: .3e} {unit:4s} (bound {bound:.2e})")
     for q, diff, bound, _ in rows:
         assert abs(diff) <= 1.05 * bound + 1e-12, q
+
+
+# ----------------------------------------------------------------------- linear models
+STEPS = {"u": 1e-3, "v": 1e-3, "w": 1e-3, "z": 3.0}
+"""Central-difference steps [SI]; 1e-5 for the angles, rates and surfaces. Small enough
+that no table breakpoint lies within 2 steps of the conditions chosen (off the Mach and
+altitude breakpoints), large enough that rounding (~1e-15 of the terms, and the 1e-5 m
+resolution of a position 6e10 m from the planet's centre) stays below 1e-9 of the
+derivatives."""
+
+
+def _jsbsim_derivatives(fdm, aircraft, values: dict[str, float]) -> np.ndarray:
+    """JSBSim's (udot, vdot, wdot, pdot, qdot, rdot, phidot, thetadot, psidot, zdot) [SI]
+    at a state and surface positions, without stepping (run_ic suspends integration; the
+    second call lets aero/cl-squared see this state's lift)."""
+    for k in ("phi", "theta"):
+        fdm[f"ic/{k}-rad"] = values[k]
+    fdm["ic/psi-true-rad"] = values["psi"]
+    fdm["ic/h-sl-ft"] = -values["z"] / FT
+    for k in "uvw":
+        fdm[f"ic/{k}-fps"] = values[k] / FT
+    for k in "pqr":
+        fdm[f"ic/{k}-rad_sec"] = values[k]
+    for prop, (c, scale, magnitude) in aircraft.aero.control_properties.items():
+        if not magnitude:
+            fdm[prop] = values[c] * scale
+    for i in range(len(aircraft.propulsion.engines) if aircraft.propulsion else 0):
+        fdm[f"fcs/throttle-cmd-norm[{i}]"] = values["throttle"]
+    fdm.run_ic()
+    fdm.run_ic()
+    g = fdm.get_property_value
+    d = [g(f"accelerations/{k}") for k in ACCELERATIONS]
+    d += [g(f"velocities/{k}dot-rad_sec") for k in ("phi", "theta", "psi")]
+    d += [-g("velocities/h-dot-fps")]
+    return np.array(d) * np.array([FT] * 3 + [1.0] * 6 + [FT])
+
+
+def _central_differences(fdm, aircraft, point: dict[str, float], columns: list[str]
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """The Jacobian by central differences with steps h and 2h, and the estimate of its
+    error |D(h) - D(2h)| (three times the truncation error of D(h))."""
+    d = []
+    for k in (1.0, 2.0):
+        cols = []
+        for c in columns:
+            step = k * STEPS.get(c, 1e-5)
+            hi = _jsbsim_derivatives(fdm, aircraft, {**point, c: point[c] + step})
+            lo = _jsbsim_derivatives(fdm, aircraft, {**point, c: point[c] - step})
+            cols.append((hi - lo) / (2 * step))
+        d.append(np.array(cols).T)
+    return d[0], np.abs(d[0] - d[1])
+
+
+def _eigenvalue_bounds(a: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of ``a`` and the first-order bound on their change for |dA| <= tol
+    elementwise: |y^H| tol |x| / |y^H x| (left and right eigenvectors y, x)."""
+    from scipy.linalg import eig
+
+    lam, left, right = eig(a, left=True, right=True)
+    bound = np.array([np.abs(left[:, i]) @ tol @ np.abs(right[:, i])
+                      / abs(left[:, i].conj() @ right[:, i]) for i in range(len(lam))])
+    return lam, bound
+
+
+LINEAR_CASES = [("737", 0.0), ("737", 30.0), ("f16", 0.0)]
+
+
+@pytest.mark.parametrize("name, phi_deg", LINEAR_CASES)
+def test_linear_model_agrees_with_jsbsim_differences(cases, name, phi_deg, capsys):
+    """symfd's exact A and B (body u, v, w, p, q, r, Euler angles, z; the trim's free
+    surfaces and throttle) of the imported aircraft at its exact trim equal central
+    differences of JSBSim (without its FCS) about the same state, entry by entry within
+    10 times the differences' own error estimate, plus twice the tools' slug gap (force
+    over mass), plus 1e-9 of the row's and the column's largest entry (rounding of the
+    state through JSBSim's initial-condition conversions: ~1e-16 of V per evaluation,
+    over the step), plus JSBSim's gravity gradient 2 g/r in the height column; then the
+    eigenvalues agree within twice their first-order bound from that tolerance, and the
+    mode names (symfd's classify_modes of either matrix) are the same."""
+    from scipy.optimize import linear_sum_assignment
+
+    _, fdm, plain, aircraft = cases(name)
+    h_ft, mach = AIRCRAFT[name]["level"]
+    model = _symfd_model(fdm, aircraft, h_ft)
+    fdm["ic/mach"] = mach
+    fdm.run_ic()
+    g = fdm.get_property_value
+    speed = g("velocities/vt-fps") * FT
+    grav = g("accelerations/gravity-ft_sec2") * FT
+    result = _symfd_trim(model, name, h_ft, speed, math.radians(phi_deg), grav)
+    point = {**result.states, **result.inputs}
+    at_trim = _jsbsim_derivatives(plain, aircraft, point)
+    xdot = [result.state_derivatives[k] for k in STATES if k != "z"]
+    np.testing.assert_allclose(at_trim[:-1], xdot, rtol=0,
+                               atol=2 * MASS_UNIT_GAP * grav / math.cos(
+                                   math.radians(phi_deg)) + 1e-9)
+    lm = linearize(model, result)
+    columns = [*STATES, *_free_controls(aircraft, AIRCRAFT[name]["fix"])]
+    rows = [lm.states.index(s) for s in STATES]
+    exact = np.hstack([lm.A[np.ix_(rows, rows)], lm.B[np.ix_(rows, [
+        lm.inputs.index(c) for c in columns[len(STATES):]])]])
+    rows_order = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "z"]
+    exact = exact[[STATES.index(s) for s in rows_order]]
+    fd, error = _central_differences(plain, aircraft, point, columns)
+    size = np.abs(fd)
+    tol = (10 * error + 2 * MASS_UNIT_GAP * size
+           + 1e-9 * (size.max(axis=0)[None, :] + size.max(axis=1)[:, None]))
+    # JSBSim's gravity GM/r^2 falls by 2 g/r per metre of height (symfd's flat Earth: 0)
+    tol[:3, columns.index("z")] += 2 * grav / (RADIUS_FT * FT)
+    ratio = np.abs(exact - fd) / tol
+    worst = float(ratio.max())
+    k_row, k_col = np.unravel_index(np.argmax(ratio), ratio.shape)
+    order = [rows_order.index(s) for s in STATES]
+    a_s, a_j = exact[np.ix_(order, range(len(STATES)))], fd[np.ix_(order, range(len(STATES)))]
+    lam_s, bound = _eigenvalue_bounds(a_s, tol[np.ix_(order, range(len(STATES)))])
+    lam_j = np.linalg.eigvals(a_j)
+    i, j = linear_sum_assignment(np.abs(lam_s[:, None] - lam_j[None, :]))
+    gaps = np.abs(lam_s[i] - lam_j[j])
+    attitude = (result.states["phi"], result.states["theta"])
+    names = [sorted(m.name for m in classify_modes(a, list(STATES), reference_speed=speed,
+                                                   attitude=attitude)) for a in (a_s, a_j)]
+    with capsys.disabled():
+        print(f"\n{name} linear model at {h_ft:g} ft, Mach {mach:g}, phi {phi_deg:g} deg: "
+              f"A, B within {worst:.2f} of the tolerance (worst d{rows_order[k_row]}/d"
+              f"{columns[k_col]}: {exact[k_row, k_col]:.9g} vs {fd[k_row, k_col]:.9g}); "
+              f"max |dA| / max |A| {np.max(np.abs(exact - fd)) / np.abs(fd).max():.1e}")
+        for k in np.argsort(lam_s[i].real):
+            print(f"  symfd {lam_s[i][k]: .6f}  JSBSim {lam_j[j][k]: .6f}  "
+                  f"|d| {gaps[k]:.1e} (bound {bound[i][k]:.1e})")
+        print(f"  modes: {', '.join(names[0])}")
+    assert worst <= 1.0
+    assert np.all(gaps <= 2 * bound[i] + 1e-12)
+    assert names[0] == names[1]
