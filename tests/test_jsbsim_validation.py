@@ -65,12 +65,11 @@ STATES = ("u", "v", "w", "z", "p", "q", "r", "phi", "theta", "psi")
 """The states compared (x and y are ignorable: nothing depends on them)."""
 
 AIRCRAFT = {
-    # name: thrust, held controls (the f16's speedbrake-pos-rad is written by no FCS
-    # component: always 0 in JSBSim), conditions (h [ft], Mach)
+    # name: thrust, held controls, conditions (h [ft], Mach; off the tables' breakpoints
+    # for the linear models)
     "737": dict(thrust=True, fix={}, level=(21000.0, 0.62), turns=[(20000.0, 0.6, 30.0),
                                                                   (30000.0, 0.78, 25.0)]),
-    "f16": dict(thrust=False, fix={"speedbrake_pos_rad": 0.0}, level=(10000.0, 0.5),
-                turns=[(10000.0, 0.5, 30.0)]),
+    "f16": dict(thrust=False, fix={}, level=(10000.0, 0.5), turns=[(10000.0, 0.5, 30.0)]),
 }
 
 
@@ -481,3 +480,64 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, name, phi_deg, capsy
     assert worst <= 1.0
     assert np.all(gaps <= 2 * bound[i] + 1e-12)
     assert names[0] == names[1]
+
+
+# ------------------------------------------------- importer: FGFCS surfaces in two units
+def test_f16_speedbrake_limits_are_jsbsim_travel(tmp_path):
+    """The f16's aerodynamics read fcs/speedbrake-pos-rad; its FCS writes
+    fcs/speedbrake-pos-deg (a kinematic, 0 to 60 deg), which FGFCS ties to the same
+    quantity. The imported control's limits are JSBSim's own travel (flown to rest with
+    the speedbrake command at 1, then at 0), so the control deploys one way and trim holds
+    it (it was a +-30 deg 'pitch' effector that trim moved)."""
+    fdm, xml = _fdm("f16", tmp_path)
+    aircraft = import_jsbsim(xml).aircraft
+    fdm["ic/h-sl-ft"] = 10000.0
+    fdm["ic/vt-fps"] = 500.0
+    fdm.run_ic()
+    travel = []
+    for command in (1.0, 0.0):
+        fdm["fcs/speedbrake-cmd-norm"] = command
+        for _ in range(round(2.0 / fdm.get_delta_t())):  # the kinematic takes 1 s
+            fdm.run()
+        travel.append(fdm["fcs/speedbrake-pos-rad"])
+    control = aircraft.controls[aircraft.control_names.index("speedbrake_pos_rad")]
+    assert (control.min, control.max) == pytest.approx((travel[1], travel[0]), abs=1e-12)
+    assert control.role == "none"
+
+
+_KINEMATIC_DEG = """<?xml version="1.0"?>
+<fdm_config name="deg">
+ <metrics><wingarea unit="FT2">100</wingarea><wingspan unit="FT">20</wingspan>
+  <chord unit="FT">5</chord><location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z>
+  </location></metrics>
+ <mass_balance><ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy>
+  <izz unit="SLUG*FT2">2200</izz><emptywt unit="LBS">3000</emptywt>
+  <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location></mass_balance>
+ <flight_control name="fcs"><channel name="pitch">
+  <kinematic name="fcs/elevator-control"><input>fcs/elevator-cmd-norm</input>
+   <traverse><setting><position>-25</position><time>0</time></setting>
+    <setting><position>15</position><time>1</time></setting></traverse>
+   <output>fcs/elevator-pos-deg</output></kinematic>
+ </channel></flight_control>
+ <aerodynamics>
+  <axis name="LIFT"><function name="aero/l"><product><property>aero/qbar-area</property>
+   <property>aero/alpha-rad</property><value>5</value></product></function></axis>
+  <axis name="PITCH"><function name="aero/m"><product><property>aero/qbar-area</property>
+   <property>fcs/elevator-pos-rad</property><value>-0.5</value></product></function></axis>
+ </aerodynamics>
+</fdm_config>
+"""
+
+
+def test_surface_read_in_radians_takes_the_limits_written_in_degrees(tmp_path):
+    """A small aircraft whose FCS writes fcs/elevator-pos-deg (-25 to 15 deg) and whose
+    aerodynamics read fcs/elevator-pos-rad: the control's limits are those positions in
+    radians (FGFCS::SetDePos: one quantity in two units)."""
+    from symfd.aircraft import load_aircraft
+
+    xml = tmp_path / "deg.xml"
+    xml.write_text(_KINEMATIC_DEG)
+    control = load_aircraft(xml).controls[0]
+    assert control.name == "elevator_pos_rad"
+    assert (control.min, control.max) == pytest.approx((math.radians(-25), math.radians(15)),
+                                                       rel=1e-15)

@@ -300,8 +300,26 @@ def _axes(aero: Node) -> tuple[list[AxisFunctions], list[AxisFunctions], str, st
     return forces, moments, force_frame or "wind", moment_frame
 
 
+_FGFCS_ANGLES = ("left-aileron", "right-aileron", "elevator", "rudder", "flap", "speedbrake",
+                 "spoiler")
+"""Surfaces whose ``fcs/<s>-pos-rad`` and ``fcs/<s>-pos-deg`` are one quantity in
+``FGFCS`` (writing either sets both)."""
+
+
 def _fcs_limits(root: Node, prop: str) -> tuple[float, float] | None:
-    """Limits of the FCS output ``prop`` (in the control's unit), or None if not found."""
+    """Limits of the FCS output ``prop`` (in the control's unit), or None if not found;
+    also through the other unit of an ``FGFCS`` surface (``-rad`` for ``-deg``)."""
+    limits = _written_limits(root, prop)
+    stem, _, unit = prop.rpartition("-pos-")
+    if limits is not None or stem[4:] not in _FGFCS_ANGLES or unit not in ("rad", "deg"):
+        return limits
+    alias = _written_limits(root, f"{stem}-pos-{'deg' if unit == 'rad' else 'rad'}")
+    scale = math.pi / 180 if unit == "rad" else 180 / math.pi
+    return None if alias is None else (alias[0] * scale, alias[1] * scale)
+
+
+def _written_limits(root: Node, prop: str) -> tuple[float, float] | None:
+    """Limits of the FCS component writing ``prop`` (in its unit), or None if not found."""
     for node in root.iter():
         outputs = [o.text.strip() for o in node.findall("output")]
         if node.attrib.get("name") != prop and prop not in outputs:
