@@ -22,7 +22,7 @@ _NETWORK = [r"<!--.*?-->", r"<input\b[^>]*\bport=[^>]*/>", r"<input\b[^>]*\bport
             r"<output\b[^>]*\btype=[^>]*/>", r"<output\b[^>]*\btype=[^>]*>.*?</output>"]
 _ENGINE_FILES = r"<engine\s+file=\"([^\"]+)\""
 _FCS = r"<flight_control\b.*?</flight_control>"
-_THRUST = r"<(milthrust|maxthrust)>[^<]*</(milthrust|maxthrust)>"
+_AUGMENTED = r"<augmented>[^<]*</augmented>"
 _RATES_OF_AIR_ANGLES = r"<property>\s*aero/(?:alpha|beta)dot-(?:rad|deg)_sec\s*</property>"
 
 EARTH_RADIUS_FT = 20925646.32546
@@ -31,14 +31,15 @@ EARTH_GM = 14.0764417572E15
 """Its gravitational parameter [ft^3/s^2]."""
 
 
-def _sandbox(name: str, tmp: Path, *, thrust: bool = True, fcs: bool = True,
+def _sandbox(name: str, tmp: Path, *, afterburner: bool = True, fcs: bool = True,
              air_angle_rates: bool = True) -> Path:
     """A copy of the JSBSim root with aircraft ``name`` stripped of sockets and outputs.
 
-    ``thrust=False`` gives its turbines zero thrust: copies of their engine files with
-    ``milthrust`` and ``maxthrust`` 0 in the aircraft's ``Engines`` folder, which both
-    JSBSim and symfd search before the shared ``engine`` folder (the engines stay, so
-    their properties exist and the mass is the same); ``fcs=False`` removes the
+    ``afterburner=False`` gives it copies of its engine files with ``<augmented>0``, in the
+    aircraft's ``Engines`` folder, which both JSBSim and symfd search before the shared
+    ``engine`` folder (for an engine with ``augmethod`` 2, whose afterburner adds thrust
+    only for a throttle above 1, FGTurbine's thrust up to full military throttle is the
+    same); ``fcs=False`` removes the
     ``<flight_control>`` element, so that the surface positions are plain properties
     set from outside (no actuators, no feedback); ``air_angle_rates=False`` replaces
     every read of ``aero/alphadot-*`` and ``aero/betadot-*`` by the value 0, the
@@ -51,12 +52,13 @@ def _sandbox(name: str, tmp: Path, *, thrust: bool = True, fcs: bool = True,
     text = xml.read_text()
     for pattern in _NETWORK + ([] if fcs else [_FCS]):
         text = re.sub(pattern, "", text, flags=re.S)
-    if not thrust:
+    if not afterburner:
         (dst / "Engines").mkdir(exist_ok=True)
         for engine in set(re.findall(_ENGINE_FILES, text)):
             spec = (root / "engine" / f"{engine}.xml").read_text()
+            assert re.search(r"<augmethod>\s*2\s*</augmethod>", spec)
             (dst / "Engines" / f"{engine}.xml").write_text(
-                re.sub(_THRUST, lambda m: f"<{m[1]}>0</{m[1]}>", spec))
+                re.sub(_AUGMENTED, "<augmented>0</augmented>", spec))
     if not air_angle_rates:
         text = re.sub(_RATES_OF_AIR_ANGLES, "<value>0</value>", text)
     assert "port=" not in text

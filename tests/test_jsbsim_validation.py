@@ -11,9 +11,9 @@ Two changes to both copies, so that both tools fly the same aircraft:
 - ``aero/alphadot-rad_sec`` and ``aero/betadot-rad_sec`` read as 0 (symfd's
   declared steady-flight assumption; JSBSim takes them from the previous frame's
   accelerations, which would mix the perturbations of a finite difference);
-- the f16 flies with zero thrust (its engine files with ``milthrust`` and
-  ``maxthrust`` 0), because on this branch symfd imports no afterburning turbine:
-  it trims in a glide, the flight-path angle taking the place of the throttle.
+- the f16's F100 is read with ``<augmented>0``: symfd imports no afterburning turbine
+  on this branch, and with its ``augmethod`` 2 the afterburner adds thrust only for a
+  throttle above 1, so up to full military throttle JSBSim's thrust is unchanged.
 
 Trims: JSBSim's ``do_trim`` (tFull = 1 level, tTurn = 5 turn: FGTrim.cpp sets
 ``psidot = g tan(phi) / V``, the body rates ``psidot (-sin theta, cos theta sin phi,
@@ -39,7 +39,7 @@ import pytest
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import EARTH_RADIUS_FT, _sandbox, spherical_planet  # noqa: E402
+from jsbsim_support import EARTH_RADIUS_FT, _sandbox, _symfd_input, spherical_planet  # noqa: E402
 
 from symfd.aircraft.aero import AeroInput  # noqa: E402
 from symfd.atmosphere import GAMMA, R_AIR, Atmosphere, AtmosphereState  # noqa: E402
@@ -67,9 +67,10 @@ STATES = ("u", "v", "w", "z", "p", "q", "r", "phi", "theta", "psi")
 AIRCRAFT = {
     # name: thrust, held controls, conditions (h [ft], Mach; off the tables' breakpoints
     # for the linear models)
-    "737": dict(thrust=True, fix={}, level=(21000.0, 0.62), turns=[(20000.0, 0.6, 30.0),
-                                                                  (30000.0, 0.78, 25.0)]),
-    "f16": dict(thrust=False, fix={}, level=(10000.0, 0.5), turns=[(10000.0, 0.5, 30.0)]),
+    "737": dict(afterburner=True, fix={}, level=(21000.0, 0.62),
+                turns=[(20000.0, 0.6, 30.0), (30000.0, 0.78, 25.0)]),
+    "f16": dict(afterburner=False, fix={}, level=(10000.0, 0.5),
+                turns=[(10000.0, 0.5, 30.0), (20000.0, 0.7, 30.0)]),
 }
 
 
@@ -117,12 +118,52 @@ def cases(tmp_path_factory):
     return case
 
 
+@pytest.fixture(scope="module")
+def figures(request):
+    """Agreement figures of the module's tests, printed as one table at its end."""
+    table: dict[str, dict[str, list]] = {}
+    yield table
+    capture = request.config.pluginmanager.getplugin("capturemanager")
+    with capture.global_and_fixture_disabled():
+        print(_table(table))
+
+
+TRIM_COLUMNS = ("alpha", "beta", "theta", "surfaces", "throttle", "thrust")
+
+
+def _table(table: dict[str, dict[str, list]]) -> str:
+    """The per-aircraft table: aerodynamic forces and moments at the trims, the trims per
+    quantity (largest |symfd - JSBSim|, and its largest share of the bound), the linear
+    models and their eigenvalues (largest relative difference), the mode names."""
+    lines = ["", "JSBSim validation, symfd - JSBSim (trims: largest |difference| and, in "
+             "brackets, its largest share of the bound from JSBSim's tolerance)",
+             f"{'aircraft':9s}{'F, M':>9s}{'trims':>6s}" + "".join(
+                 f"{c:>17s}" for c in TRIM_COLUMNS) + f"{'A, B':>9s}{'eig':>9s}  modes"]
+    for name, rows in table.items():
+        trims = rows.get("trim", [])
+        cells = []
+        for column in TRIM_COLUMNS:
+            pairs = [v for row in trims for k, v in row.items()
+                     if k == column or (column == "surfaces" and k.endswith("_rad"))]
+            share = max((abs(d) / b for d, b in pairs), default=0.0)
+            cells.append(f"{max(abs(d) for d, _ in pairs):.1e} ({share:.2f})" if pairs else "-")
+        linear = rows.get("linear", [])
+        lines.append(f"{name:9s}{max(rows.get('loads', [0.0])):9.1e}{len(trims):6d}"
+                     + "".join(f"{c:>17s}" for c in cells)
+                     + f"{max((r[0] for r in linear), default=0.0):9.1e}"
+                     + f"{max((r[1] for r in linear), default=0.0):9.1e}  "
+                     + "; ".join(sorted({r[2] for r in linear})))
+    return "\n".join(lines)
+
+
 def _case(name: str, tmp_path_factory) -> tuple:
-    thrust = AIRCRAFT[name]["thrust"]
-    trim_fdm, xml = _fdm(name, tmp_path_factory.mktemp(f"trim_{name}"), thrust=thrust)
+    afterburner = AIRCRAFT[name]["afterburner"]
+    trim_fdm, xml = _fdm(name, tmp_path_factory.mktemp(f"trim_{name}"),
+                         afterburner=afterburner)
     aircraft = import_jsbsim(xml).aircraft
     plain_fdm, _ = _fdm(name, tmp_path_factory.mktemp(f"plain_{name}"),
-                        aircraft.aero.control_properties, thrust=thrust, fcs=False)
+                        aircraft.aero.control_properties, afterburner=afterburner,
+                        fcs=False)
     return name, trim_fdm, plain_fdm, aircraft
 
 
@@ -151,23 +192,21 @@ def _free_controls(aircraft, fix) -> list[str]:
 
 
 def _symfd_trim(model, name: str, h_ft: float, speed: float, phi: float, grav: float):
-    """symfd's trim of JSBSim's conditions: level (or gliding without thrust) flight, or
-    JSBSim's turn (turn rate g tan(phi)/V, phi held, beta free)."""
-    spec = AIRCRAFT[name]
-    free = [] if spec["thrust"] else ["gamma"]
+    """symfd's trim of JSBSim's conditions: level flight, or JSBSim's turn (turn rate
+    g tan(phi)/V, phi held, beta free)."""
+    fix = AIRCRAFT[name]["fix"]
     if phi == 0.0:
-        return trim(model, altitude=h_ft * FT, airspeed=speed, fix=spec["fix"],
-                    maneuver="level" if spec["thrust"] else "climb", free=free)
+        return trim(model, altitude=h_ft * FT, airspeed=speed, fix=fix)
     return trim(model, altitude=h_ft * FT, airspeed=speed, maneuver="turn",
-                turn_rate=grav * math.tan(phi) / speed, fix={**spec["fix"], "phi": phi},
-                free=["n_y", *free])
+                turn_rate=grav * math.tan(phi) / speed, fix={**fix, "phi": phi},
+                free=["n_y"])
 
 
 # ------------------------------------------------------------------------------ trims
-def _jsbsim_trim(fdm, h_ft: float, mach: float, phi: float, gamma: float) -> bool:
+def _jsbsim_trim(fdm, h_ft: float, mach: float, phi: float) -> bool:
     fdm["ic/h-sl-ft"] = h_ft
     fdm["ic/mach"] = mach
-    fdm["ic/gamma-rad"] = gamma
+    fdm["ic/gamma-rad"] = 0.0
     fdm["ic/phi-rad"] = phi
     for key in ("beta-rad", "psi-true-rad", "p-rad_sec", "q-rad_sec", "r-rad_sec"):
         fdm[f"ic/{key}"] = 0.0
@@ -225,13 +264,22 @@ class _Sensitivity:
         self.free = list(problem.structure.free)
         self.scale = problem.var_scale
         params = problem.parameter_vector(spec)
-        z = ca.SX.sym("z", len(self.free))
-        g = problem._g_eq(z, params)
-        jacobian = ca.Function("trim_jacobian", [z], [g, ca.jacobian(g, z)], ["z"],
+        held = problem.structure.fixed
+        # JSBSim's values of what symfd holds (an input its FCS sets, such as the f16's
+        # flaperon mixed from the aileron; symfd holds it at 0)
+        self.held = {n: (params[i], point[n]) for i, n in enumerate(held)
+                     if n in point and point[n] != params[i]}
+        params_j = params.copy()
+        for i, n in enumerate(held):
+            params_j[i] = point.get(n, params[i])
+        z, pv = ca.SX.sym("z", len(self.free)), ca.SX.sym("p", len(params))
+        g = problem._g_eq(z, pv)
+        jacobian = ca.Function("trim_jacobian", [z, pv], [g, ca.jacobian(g, z)], ["z", "p"],
                                ["g", "J"])
         self.z_j = np.array([point[n] for n in self.free]) / self.scale
-        g_j, jac = (m.full() for m in jacobian(self.z_j))
+        g_j, jac = (m.full() for m in jacobian(self.z_j, params))
         self.residual = g_j.ravel()
+        self.held_effect = self.residual - jacobian(self.z_j, params_j)[0].full().ravel()
         self.inverse = np.linalg.inv(jac)
         names, scales = problem._equation_names
         self.equations = names
@@ -247,8 +295,10 @@ class _Sensitivity:
                                       ["x", "u"], ["y"]))
 
     def bound(self, gradient: np.ndarray) -> float:
-        """The bound on a quantity of gradient ``gradient`` over the free variables (SI)."""
-        return float(np.abs((gradient * self.scale) @ self.inverse) @ self.tolerance)
+        """The bound on a quantity of gradient ``gradient`` over the free variables (SI):
+        JSBSim's tolerance, plus the exact effect of the held inputs' difference."""
+        row = (gradient * self.scale) @ self.inverse
+        return float(np.abs(row) @ self.tolerance + abs(row @ self.held_effect))
 
     def variable_bound(self, name: str) -> float:
         gradient = np.zeros(len(self.free))
@@ -277,7 +327,7 @@ def _trim_cases():
 
 @pytest.mark.parametrize("condition, attitude", _trim_cases(),
                          ids=lambda c: "-".join(map(str, c)) if isinstance(c, tuple) else c)
-def test_turn_trim_agrees_with_jsbsim_trim(cases, condition, attitude, capsys):
+def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude, capsys):
     """symfd's exact trim of the imported aircraft against JSBSim's do_trim in the same
     coordinated turn (and level flight), Euler and quaternion models.
 
@@ -301,11 +351,9 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, condition, attitude, capsys):
     result = _symfd_trim(model, name, h_ft, speed, phi, grav)
     assert result.max_residual < 1e-9
     euler = model if attitude == "euler" else _symfd_model(fdm, aircraft, h_ft)
-    if not _jsbsim_trim(fdm, h_ft, mach, phi, result.outputs["gamma"]):
+    if not _jsbsim_trim(fdm, h_ft, mach, phi):
         pytest.skip(f"JSBSim's trim of the {name} does not converge at {h_ft:g} ft, Mach "
-                    f"{mach:g}, phi {phi_deg:g} deg" + ("" if AIRCRAFT[name]["thrust"] else
-                    " (no thrust: FGTrim declares udot untrimmable when the throttle has no "
-                    "effect and five axes are already in tolerance)"))
+                    f"{mach:g}, phi {phi_deg:g} deg")
     point = _jsbsim_point(fdm, euler, aircraft)
     x_j, u_j = _vector(euler.states.names, point), _vector(euler.inputs.names, point)
     xdot = np.ravel(euler.f(x_j, u_j, euler.default_parameters))
@@ -346,6 +394,11 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, condition, attitude, capsys):
               f"(symfd - JSBSim, bound from JSBSim's tolerance):")
         for q, diff, bound, unit in rows:
             print(f"  {q:22s} {diff: .3e} {unit:4s} (bound {bound:.2e})")
+        for n, (held, jsbsim_value) in sens.held.items():
+            if n in aircraft.control_names and abs(held - jsbsim_value) > 1e-9:
+                print(f"  {n} held at {held:g} (JSBSim's FCS: {jsbsim_value:.3e})")
+    figures.setdefault(name, {}).setdefault("trim", []).append(
+        {q: (diff, bound) for q, diff, bound, _ in rows})
     for q, diff, bound, _ in rows:
         assert abs(diff) <= 1.05 * bound + 1e-12, q
 
@@ -385,6 +438,20 @@ def _jsbsim_derivatives(fdm, aircraft, values: dict[str, float]) -> np.ndarray:
     return np.array(d) * np.array([FT] * 3 + [1.0] * 6 + [FT])
 
 
+def _loads_gap(fdm, aircraft) -> float:
+    """Largest difference of symfd's aerodynamic force and moment about the c.g. (the model
+    the EOM use) from JSBSim's at JSBSim's current state, relative to the largest force
+    component (the moment: to it times the chord; at a trim the moments are near 0)."""
+    inp, _ = _symfd_input(fdm, aircraft)
+    out = aircraft.evaluate(inp)
+    g = fdm.get_property_value
+    force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"]) * LBF
+    moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"]) * LBF * FT
+    return max(float(np.max(np.abs(np.ravel(out.force) - force)) / np.abs(force).max()),
+               float(np.max(np.abs(np.ravel(out.moment) - moment)) / np.abs(force).max()
+                     / aircraft.geometry.cbar))
+
+
 def _central_differences(fdm, aircraft, point: dict[str, float], columns: list[str]
                          ) -> tuple[np.ndarray, np.ndarray]:
     """The Jacobian by central differences with steps h and 2h, and the estimate of its
@@ -416,7 +483,7 @@ LINEAR_CASES = [("737", 0.0), ("737", 30.0), ("f16", 0.0)]
 
 
 @pytest.mark.parametrize("name, phi_deg", LINEAR_CASES)
-def test_linear_model_agrees_with_jsbsim_differences(cases, name, phi_deg, capsys):
+def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_deg, capsys):
     """symfd's exact A and B (body u, v, w, p, q, r, Euler angles, z; the trim's free
     surfaces and throttle) of the imported aircraft at its exact trim equal central
     differences of JSBSim (without its FCS) about the same state, entry by entry within
@@ -443,6 +510,8 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, name, phi_deg, capsy
     np.testing.assert_allclose(at_trim[:-1], xdot, rtol=0,
                                atol=2 * MASS_UNIT_GAP * grav / math.cos(
                                    math.radians(phi_deg)) + 1e-9)
+    loads = _loads_gap(plain, aircraft)
+    assert loads < 1e-9
     lm = linearize(model, result)
     columns = [*STATES, *_free_controls(aircraft, AIRCRAFT[name]["fix"])]
     rows = [lm.states.index(s) for s in STATES]
@@ -477,6 +546,11 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, name, phi_deg, capsy
             print(f"  symfd {lam_s[i][k]: .6f}  JSBSim {lam_j[j][k]: .6f}  "
                   f"|d| {gaps[k]:.1e} (bound {bound[i][k]:.1e})")
         print(f"  modes: {', '.join(names[0])}")
+    figures.setdefault(name, {}).setdefault("loads", []).append(loads)
+    moving = np.abs(lam_j[j]) > 1e-9 * np.abs(lam_j).max()
+    figures[name].setdefault("linear", []).append((
+        float(np.max(np.abs(exact - fd)) / np.abs(fd).max()),
+        float(np.max(gaps[moving] / np.abs(lam_j[j][moving]))), ", ".join(names[0])))
     assert worst <= 1.0
     assert np.all(gaps <= 2 * bound[i] + 1e-12)
     assert names[0] == names[1]
