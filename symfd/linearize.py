@@ -359,7 +359,9 @@ def change_states(lm: LinearModel, model: Model, point: Any,
     or states, e.g. ``("airspeed", "alpha", "beta")``) replacing old states
     (e.g. ``("u", "v", "w")``). With ``z = T x`` (T the Jacobian of the new
     variables, identity on the untouched states) and a right inverse ``R``
-    (``T R = I``): ``A' = T A R``, ``B' = T B``, ``C' = C R``. When fewer new
+    (``T R = I``): ``A' = (T A + dT/dt) R``, ``B' = T B``, ``C' = C R``, where
+    ``dT/dt`` (the derivative of T along the motion) vanishes at an equilibrium and not
+    where the old states move, such as a quaternion in a steady turn. When fewer new
     variables replace more states (Euler angles for a quaternion or a DCM),
     ``R`` is the minimum-norm right inverse within the directions that keep the
     attitude a rotation (``dT T^-1`` skew-symmetric, ``T = T_bE`` of the model's
@@ -369,7 +371,7 @@ def change_states(lm: LinearModel, model: Model, point: Any,
     follows: ``M' = M R``.
     """
     x, u, p = point.x, point.u, point.p
-    first_old: dict[str, tuple[list[str], np.ndarray]] = {}
+    first_old: dict[str, tuple[list[str], np.ndarray, np.ndarray]] = {}
     replaced: set[str] = set()
     for new, old in replacements:
         new, old = list(new), list(old)
@@ -380,21 +382,24 @@ def change_states(lm: LinearModel, model: Model, point: Any,
         if missing:
             raise ModelError(f"cannot replace {', '.join(missing)}: not states of the linear "
                              f"model ({', '.join(lm.states)})")
-        jac = _output_jacobian(model, new, x, u, p)
+        jac, rate = _output_jacobian(model, new, x, u, p)
         cols = [model.states.index(s) for s in lm.states]
-        first_old[old[0]] = (new, jac[:, cols])
+        first_old[old[0]] = (new, jac[:, cols], rate[:, cols])
         replaced.update(old)
     rows: list[Any] = []
+    rate_rows: list[Any] = []
     names: list[str] = []
     for i, s in enumerate(lm.states):
         if s in first_old:
-            new, jac = first_old[s]
+            new, jac, rate = first_old[s]
             rows.extend(jac)
+            rate_rows.extend(rate)
             names.extend(new)
         elif s not in replaced:
             e = np.zeros(len(lm.states))
             e[i] = 1.0
             rows.append(e)
+            rate_rows.append(np.zeros(len(lm.states)))
             names.append(s)
     t = np.array(rows)
     if t.shape[0] < t.shape[1]:  # min-norm within the directions that keep T_bE a rotation
@@ -404,16 +409,23 @@ def change_states(lm: LinearModel, model: Model, point: Any,
         r = _right_inverse(t)
     x0 = {n: lm.y0.get(n, lm.x0.get(n, 0.0)) for n in names}
     motion = lm.motion.through(r, names) if lm.motion is not None else None
-    return replace(lm, A=t @ lm.A @ r, B=t @ lm.B, C=lm.C @ r, states=names, x0=x0,
-                   motion=motion)
+    return replace(lm, A=(t @ lm.A + np.array(rate_rows)) @ r, B=t @ lm.B, C=lm.C @ r,
+                   states=names, x0=x0, motion=motion)
 
 
-def _output_jacobian(model: Model, names: Sequence[str], x: Any, u: Any, p: Any) -> np.ndarray:
-    exprs = [model.y[model.outputs.index(n)] if n in model.outputs
-             else model.x[model.states.index(n)] for n in names]
+def _output_jacobian(model: Model, names: Sequence[str], x: Any, u: Any, p: Any
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """``T = dz/dx`` of the variables ``z`` named, and its rate ``dT/dt = (dT/dx) xdot``
+    along the model's motion (computed as ``d(T xdot)/dx - T dxdot/dx``)."""
+    exprs = ca.vertcat(*[model.y[model.outputs.index(n)] if n in model.outputs
+                         else model.x[model.states.index(n)] for n in names])
+    jac = ca.jacobian(exprs, model.x)
+    rate = (ca.jacobian(ca.jtimes(exprs, model.x, model.xdot), model.x)
+            - jac @ ca.jacobian(model.xdot, model.x))
     fun = ca.Function(f"{model.name}_change_of_states", [model.x, model.u, model.p],
-                      [ca.jacobian(ca.vertcat(*exprs), model.x)], ["x", "u", "p"], ["T"])
-    return np.array(fun(x, u, p).full())
+                      [jac, rate], ["x", "u", "p"], ["T", "T_dot"])
+    t, t_dot = fun(x, u, p)
+    return np.array(t.full()), np.array(t_dot.full())
 
 
 def _rotation_directions(model: Model, x: Any, states: Sequence[str]) -> np.ndarray:

@@ -46,7 +46,7 @@ from symfd.atmosphere import GAMMA, R_AIR, Atmosphere, AtmosphereState  # noqa: 
 from symfd.eom import build_model  # noqa: E402
 from symfd.jsbsim import import_jsbsim  # noqa: E402
 from symfd.jsbsim.aero import FT, SLUG  # noqa: E402
-from symfd.linearize import linearize  # noqa: E402
+from symfd.linearize import change_states, linearize  # noqa: E402
 from symfd.modes import classify_modes  # noqa: E402
 from symfd.trim import trim  # noqa: E402
 
@@ -479,11 +479,31 @@ def _eigenvalue_bounds(a: np.ndarray, tol: np.ndarray) -> tuple[np.ndarray, np.n
     return lam, bound
 
 
-LINEAR_CASES = [("737", 0.0), ("737", 30.0), ("f16", 0.0)]
+LINEAR_CASES = [("737", 0.0, "euler"), ("737", 30.0, "euler"), ("f16", 0.0, "euler"),
+                ("f16", 30.0, "quaternion")]
 
 
-@pytest.mark.parametrize("name, phi_deg", LINEAR_CASES)
-def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_deg, capsys):
+def _linear_point(fdm, aircraft, name: str, h_ft: float, speed: float, phi: float,
+                  grav: float, attitude: str):
+    """symfd's exact trim and its linear model in the states u, v, w, x, y, z, p, q, r,
+    phi, theta, psi: level, or JSBSim's turn (Euler), or a turn at bank phi with zero
+    lateral force (quaternion: phi is not a state). Both turns keep beta off 0, where
+    the lateral tables have a breakpoint (a kink central differences would straddle)."""
+    model = _symfd_model(fdm, aircraft, h_ft, attitude)
+    result = (trim(model, altitude=h_ft * FT, airspeed=speed, maneuver="turn", bank=phi,
+                   fix=AIRCRAFT[name]["fix"]) if phi and attitude != "euler" else
+              _symfd_trim(model, name, h_ft, speed, phi, grav))
+    assert phi == 0.0 or abs(result.outputs["beta"]) > 1e-4
+    lm = linearize(model, result)
+    if attitude == "quaternion":
+        lm = change_states(lm, model, result, [(("phi", "theta", "psi"),
+                                                ("e0", "e1", "e2", "e3"))])
+    return result, lm
+
+
+@pytest.mark.parametrize("name, phi_deg, attitude", LINEAR_CASES)
+def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_deg, attitude,
+                                                     capsys):
     """symfd's exact A and B (body u, v, w, p, q, r, Euler angles, z; the trim's free
     surfaces and throttle) of the imported aircraft at its exact trim equal central
     differences of JSBSim (without its FCS) about the same state, entry by entry within
@@ -492,27 +512,26 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_d
     state through JSBSim's initial-condition conversions: ~1e-16 of V per evaluation,
     over the step), plus JSBSim's gravity gradient 2 g/r in the height column; then the
     eigenvalues agree within twice their first-order bound from that tolerance, and the
-    mode names (symfd's classify_modes of either matrix) are the same."""
+    mode names (symfd's classify_modes of either matrix) are the same. The quaternion
+    model's linear model is taken to the Euler angles by symfd's exact change of states."""
     from scipy.optimize import linear_sum_assignment
 
     _, fdm, plain, aircraft = cases(name)
     h_ft, mach = AIRCRAFT[name]["level"]
-    model = _symfd_model(fdm, aircraft, h_ft)
+    fdm["ic/h-sl-ft"] = h_ft
     fdm["ic/mach"] = mach
     fdm.run_ic()
     g = fdm.get_property_value
     speed = g("velocities/vt-fps") * FT
     grav = g("accelerations/gravity-ft_sec2") * FT
-    result = _symfd_trim(model, name, h_ft, speed, math.radians(phi_deg), grav)
-    point = {**result.states, **result.inputs}
+    result, lm = _linear_point(fdm, aircraft, name, h_ft, speed, math.radians(phi_deg),
+                               grav, attitude)
+    point = {**lm.x0, **result.inputs}
     at_trim = _jsbsim_derivatives(plain, aircraft, point)
-    xdot = [result.state_derivatives[k] for k in STATES if k != "z"]
-    np.testing.assert_allclose(at_trim[:-1], xdot, rtol=0,
-                               atol=2 * MASS_UNIT_GAP * grav / math.cos(
-                                   math.radians(phi_deg)) + 1e-9)
+    np.testing.assert_allclose(at_trim[:6], 0.0, rtol=0, atol=2 * MASS_UNIT_GAP * grav
+                               / math.cos(math.radians(phi_deg)) + 1e-9)
     loads = _loads_gap(plain, aircraft)
     assert loads < 1e-9
-    lm = linearize(model, result)
     columns = [*STATES, *_free_controls(aircraft, AIRCRAFT[name]["fix"])]
     rows = [lm.states.index(s) for s in STATES]
     exact = np.hstack([lm.A[np.ix_(rows, rows)], lm.B[np.ix_(rows, [
@@ -534,11 +553,12 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_d
     lam_j = np.linalg.eigvals(a_j)
     i, j = linear_sum_assignment(np.abs(lam_s[:, None] - lam_j[None, :]))
     gaps = np.abs(lam_s[i] - lam_j[j])
-    attitude = (result.states["phi"], result.states["theta"])
+    angles = (lm.x0["phi"], lm.x0["theta"])
     names = [sorted(m.name for m in classify_modes(a, list(STATES), reference_speed=speed,
-                                                   attitude=attitude)) for a in (a_s, a_j)]
+                                                   attitude=angles)) for a in (a_s, a_j)]
     with capsys.disabled():
-        print(f"\n{name} linear model at {h_ft:g} ft, Mach {mach:g}, phi {phi_deg:g} deg: "
+        print(f"\n{name} {attitude} linear model at {h_ft:g} ft, Mach {mach:g}, phi "
+              f"{phi_deg:g} deg: "
               f"A, B within {worst:.2f} of the tolerance (worst d{rows_order[k_row]}/d"
               f"{columns[k_col]}: {exact[k_row, k_col]:.9g} vs {fd[k_row, k_col]:.9g}); "
               f"max |dA| / max |A| {np.max(np.abs(exact - fd)) / np.abs(fd).max():.1e}")

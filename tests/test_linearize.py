@@ -157,3 +157,22 @@ def test_bad_names_are_clear_errors():
         subsystem(lm, ["alpha"])
     with pytest.raises(ModelError, match="unknown output 'lift'"):
         linearize(model, trim(model, altitude=3050.0, airspeed=102.0), outputs=["lift"])
+
+
+@pytest.mark.parametrize("aircraft, speed", [("bizjet", 102.0), ("linear_example", 50.0)])
+@pytest.mark.parametrize("attitude", ["quaternion", "dcm"])
+def test_euler_states_of_a_turning_attitude_give_the_euler_model(aircraft, speed, attitude):
+    """In a steady turn the quaternion (or DCM) moves (psi_dot != 0): Euler angles for it
+    need the rate of the change of variables, A' = (T A + dT/dt) R. Reference: the Euler
+    model's own linearization at the same turn (Euler-angle kinematics), entry by entry."""
+    spec = dict(altitude=3050.0, airspeed=speed, maneuver="turn", bank=np.radians(30.0))
+    model = build_model(aircraft, attitude=attitude)
+    point = trim(model, **spec)
+    old = tuple(v.name for v in model.form.attitude.variables)
+    changed = change_states(linearize(model, point), model, point,
+                            [(("phi", "theta", "psi"), old)])
+    euler = build_model(aircraft)
+    reference = linearize(euler, trim(euler, **spec))
+    order = [changed.states.index(s) for s in reference.states]
+    a = changed.A[np.ix_(order, order)]
+    np.testing.assert_allclose(a, reference.A, rtol=1e-8, atol=1e-8 * np.abs(reference.A).max())
