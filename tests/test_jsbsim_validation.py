@@ -20,12 +20,19 @@ Trims: JSBSim's ``do_trim`` (tFull = 1 level, tTurn = 5 turn: FGTrim.cpp sets
 cos theta cos phi)``, and solves udot, vdot, wdot, pdot, qdot, rdot = 0 with alpha,
 throttle, pitch trim, beta, aileron and rudder at the given phi and gamma) against
 symfd's trim of the same conditions (turn rate given, phi held, the coordination
-equation n_y = 0 dropped so that beta is free as in JSBSim).
+equation n_y = 0 dropped so that beta is free as in JSBSim). The differences, explained:
+JSBSim's tolerance (bounded through symfd's trim Jacobian); JSBSim's slug against
+symfd's (1.4e-8); inputs symfd holds that JSBSim's FCS sets (the f16's
+fcs/flaperon-mix-rad follows its aileron: the exact effect is added to the bound). The
+surface positions are compared, not the pilot commands, so JSBSim's FCS in between
+(the 737's yaw damper adds r to the rudder in a turn, the f16's roll-rate PID) does not
+enter.
 
 Linear models: central differences of JSBSim's accelerations and Euler-angle rates
 about symfd's exact trim, on a copy without its flight control system (the surface
 positions are plain properties, set from outside: no actuator, no yaw damper, no
-feedback) against symfd's exact Jacobian, then eigenvalues and mode names.
+feedback) against symfd's exact Jacobian, then eigenvalues and mode names. The figures
+of all tests are printed as one table at the end of the module.
 """
 
 from __future__ import annotations
@@ -65,8 +72,8 @@ STATES = ("u", "v", "w", "z", "p", "q", "r", "phi", "theta", "psi")
 """The states compared (x and y are ignorable: nothing depends on them)."""
 
 AIRCRAFT = {
-    # name: thrust, held controls, conditions (h [ft], Mach; off the tables' breakpoints
-    # for the linear models)
+    # name: engines read with their afterburner, held controls, conditions (h [ft],
+    # Mach, phi [deg]; the linear models' level condition off the tables' breakpoints)
     "737": dict(afterburner=True, fix={}, level=(21000.0, 0.62),
                 turns=[(20000.0, 0.6, 30.0), (30000.0, 0.78, 25.0)]),
     "f16": dict(afterburner=False, fix={}, level=(10000.0, 0.5),
@@ -168,16 +175,18 @@ def _case(name: str, tmp_path_factory) -> tuple:
 
 
 def _air(fdm, h_ft: float) -> _LocalAtmosphere:
-    """JSBSim's atmosphere at h and its slopes (central differences over +-1 ft: the
-    standard atmosphere is smooth inside a layer)."""
+    """JSBSim's atmosphere at h and its slopes: central differences over +-50 ft, inside
+    a layer of the standard atmosphere (truncation (50 ft / 9 km)^2 / 6 ~ 3e-7 relative;
+    the altitude's resolution 6e10 m from the planet's centre, 3e-5 ft, is 3e-7 of 100 ft)."""
     g = fdm.get_property_value
     values = []
-    for dh in (-1.0, 0.0, 1.0):
+    for dh in (-50.0, 50.0, 0.0):  # ending at h itself
         fdm["ic/h-sl-ft"] = h_ft + dh
         fdm.run_ic()
         values.append((g("atmosphere/rho-slugs_ft3") * SLUG / FT**3, g("atmosphere/a-fps") * FT))
-    (r0, a0), (r1, a1), (r2, a2) = values
-    return _LocalAtmosphere(h_ft * FT, (r1, (r2 - r0) / (2 * FT)), (a1, (a2 - a0) / (2 * FT)))
+    (r0, a0), (r2, a2), (r1, a1) = values
+    return _LocalAtmosphere(h_ft * FT, (r1, (r2 - r0) / (100 * FT)),
+                            (a1, (a2 - a0) / (100 * FT)))
 
 
 def _symfd_model(fdm, aircraft, h_ft: float, attitude: str = "euler"):
