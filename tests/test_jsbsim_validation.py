@@ -336,7 +336,7 @@ def _trim_cases():
 
 @pytest.mark.parametrize("condition, attitude", _trim_cases(),
                          ids=lambda c: "-".join(map(str, c)) if isinstance(c, tuple) else c)
-def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude, capsys):
+def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude):
     """symfd's exact trim of the imported aircraft against JSBSim's do_trim in the same
     coordinated turn (and level flight), Euler and quaternion models.
 
@@ -398,14 +398,14 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude, 
             "throttle") + 1e-9 * thrust_j, "lbf"))
     # JSBSim holds phi in a turn; its level trim (tFull) finds it (vdot), within 1e-9
     assert symfd_euler.states["phi"] == pytest.approx(g("attitude/phi-rad"), abs=1e-9)
-    with capsys.disabled():
-        print(f"\n{name} {attitude} trim at {h_ft:g} ft, Mach {mach:g}, phi {phi_deg:g} deg "
-              f"(symfd - JSBSim, bound from JSBSim's tolerance):")
-        for q, diff, bound, unit in rows:
-            print(f"  {q:22s} {diff: .3e} {unit:4s} (bound {bound:.2e})")
-        for n, (held, jsbsim_value) in sens.held.items():
-            if n in aircraft.control_names and abs(held - jsbsim_value) > 1e-9:
-                print(f"  {n} held at {held:g} (JSBSim's FCS: {jsbsim_value:.3e})")
+    # the details (shown with pytest -s or on failure); the table is printed at the end
+    print(f"\n{name} {attitude} trim at {h_ft:g} ft, Mach {mach:g}, phi {phi_deg:g} deg "
+          f"(symfd - JSBSim, bound from JSBSim's tolerance):")
+    for q, diff, bound, unit in rows:
+        print(f"  {q:22s} {diff: .3e} {unit:4s} (bound {bound:.2e})")
+    for n, (held, jsbsim_value) in sens.held.items():
+        if n in aircraft.control_names and abs(held - jsbsim_value) > 1e-9:
+            print(f"  {n} held at {held:g} (JSBSim's FCS: {jsbsim_value:.3e})")
     figures.setdefault(name, {}).setdefault("trim", []).append(
         {q: (diff, bound) for q, diff, bound, _ in rows})
     for q, diff, bound, _ in rows:
@@ -511,8 +511,7 @@ def _linear_point(fdm, aircraft, name: str, h_ft: float, speed: float, phi: floa
 
 
 @pytest.mark.parametrize("name, phi_deg, attitude", LINEAR_CASES)
-def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_deg, attitude,
-                                                     capsys):
+def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_deg, attitude):
     """symfd's exact A and B (body u, v, w, p, q, r, Euler angles, z; the trim's free
     surfaces and throttle) of the imported aircraft at its exact trim equal central
     differences of JSBSim (without its FCS) about the same state, entry by entry within
@@ -565,16 +564,16 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_d
     angles = (lm.x0["phi"], lm.x0["theta"])
     names = [sorted(m.name for m in classify_modes(a, list(STATES), reference_speed=speed,
                                                    attitude=angles)) for a in (a_s, a_j)]
-    with capsys.disabled():
-        print(f"\n{name} {attitude} linear model at {h_ft:g} ft, Mach {mach:g}, phi "
-              f"{phi_deg:g} deg: "
-              f"A, B within {worst:.2f} of the tolerance (worst d{rows_order[k_row]}/d"
-              f"{columns[k_col]}: {exact[k_row, k_col]:.9g} vs {fd[k_row, k_col]:.9g}); "
-              f"max |dA| / max |A| {np.max(np.abs(exact - fd)) / np.abs(fd).max():.1e}")
-        for k in np.argsort(lam_s[i].real):
-            print(f"  symfd {lam_s[i][k]: .6f}  JSBSim {lam_j[j][k]: .6f}  "
-                  f"|d| {gaps[k]:.1e} (bound {bound[i][k]:.1e})")
-        print(f"  modes: {', '.join(names[0])}")
+    # the details (shown with pytest -s or on failure); the table is printed at the end
+    print(f"\n{name} {attitude} linear model at {h_ft:g} ft, Mach {mach:g}, phi "
+          f"{phi_deg:g} deg: "
+          f"A, B within {worst:.2f} of the tolerance (worst d{rows_order[k_row]}/d"
+          f"{columns[k_col]}: {exact[k_row, k_col]:.9g} vs {fd[k_row, k_col]:.9g}); "
+          f"max |dA| / max |A| {np.max(np.abs(exact - fd)) / np.abs(fd).max():.1e}")
+    for k in np.argsort(lam_s[i].real):
+        print(f"  symfd {lam_s[i][k]: .6f}  JSBSim {lam_j[j][k]: .6f}  "
+              f"|d| {gaps[k]:.1e} (bound {bound[i][k]:.1e})")
+    print(f"  modes: {', '.join(names[0])}")
     figures.setdefault(name, {}).setdefault("loads", []).append(loads)
     moving = np.abs(lam_j[j]) > 1e-9 * np.abs(lam_j).max()
     figures[name].setdefault("linear", []).append((
