@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -18,13 +19,31 @@ from symfd.aircraft import load_aircraft
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError, SymfdError
 from symfd.jsbsim import UnsupportedConstructError, import_jsbsim, shipped_aircraft
-from symfd.jsbsim.aero import FT, SLUG
+from symfd.jsbsim.aero import FT, PSF, SLUG
 from symfd.jsbsim.functions import interp1, table_value
 from symfd.jsbsim.xmlsafe import parse_xml
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import _IN, _sandbox, _symfd_input  # noqa: E402
+_IN = 0.0254
+_NETWORK = [r"<!--.*?-->", r"<input\b[^>]*\bport=[^>]*/>", r"<input\b[^>]*\bport=[^>]*>.*?</input>",
+            r"<output\b[^>]*\btype=[^>]*/>", r"<output\b[^>]*\btype=[^>]*>.*?</output>"]
+
+
+def _sandbox(name: str, tmp: Path) -> Path:
+    """A copy of the JSBSim root with aircraft ``name`` stripped of sockets and outputs."""
+    root = Path(jsbsim.get_default_root_dir())
+    dst = tmp / "aircraft" / name
+    shutil.copytree(root / "aircraft" / name, dst)
+    xml = dst / f"{name}.xml"
+    text = xml.read_text()
+    for pattern in _NETWORK:
+        text = re.sub(pattern, "", text, flags=re.S)
+    assert "port=" not in text
+    xml.write_text(text)
+    for folder in ("engine", "systems"):
+        (tmp / folder).symlink_to(root / folder)
+    return xml
 
 
 @pytest.fixture(scope="module", params=["c172x", "737", "f16"])
@@ -61,6 +80,31 @@ def _jsbsim_state(fdm, state: dict, speed_fps: float) -> None:
     fdm["fcs/rudder-cmd-norm"] = state["dr"]
     fdm.run_ic()
     fdm.run_ic()  # the second frame sees this state's lift in aero/cl-squared
+
+
+def _symfd_input(fdm, aircraft) -> tuple[AeroInput, dict]:
+    """The AeroInput of JSBSim's current state (air data, surfaces, c.g.), and the
+    properties symfd fixes by assumption (alphadot, h/b), taken from JSBSim."""
+    g = fdm.get_property_value
+    controls = {c: g(p) / s for p, (c, s, mag) in aircraft.aero.control_properties.items()
+                if not mag}
+    if "throttle" in aircraft.control_names:
+        controls["throttle"] = g("fcs/throttle-pos-norm[0]")
+    settings = {s: g(p) for p, s in aircraft.aero.setting_properties.items()}
+    cg = [(g("metrics/aero-rp-x-in") - g("inertia/cg-x-in")) * _IN,
+          (g("inertia/cg-y-in") - g("metrics/aero-rp-y-in")) * _IN,
+          (g("metrics/aero-rp-z-in") - g("inertia/cg-z-in")) * _IN]
+    inp = AeroInput(
+        airspeed=g("velocities/vt-fps") * FT, alpha=g("aero/alpha-rad"),
+        beta=g("aero/beta-rad"), p=g("velocities/p-aero-rad_sec"),
+        q=g("velocities/q-aero-rad_sec"), r=g("velocities/r-aero-rad_sec"),
+        mach=g("velocities/mach"), density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
+        speed_of_sound=g("atmosphere/a-fps") * FT, qbar=g("aero/qbar-psf") * PSF,
+        altitude=g("position/h-sl-ft") * FT, controls=controls, settings=settings, cg=cg)
+    fixed = ("aero/alphadot-rad_sec", "aero/betadot-rad_sec", "aero/h_b-mac-ft",
+             "aero/h_b-cg-ft", "velocities/p-rad_sec", "velocities/q-rad_sec",
+             "velocities/r-rad_sec")
+    return aircraft.complete_input(inp), {p: g(p) for p in fixed}
 
 
 @pytest.mark.parametrize("state", list(STATES))

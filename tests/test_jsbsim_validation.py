@@ -37,7 +37,9 @@ of all tests are printed as one table at the end of the module.
 
 from __future__ import annotations
 
+import inspect
 import math
+import re
 from pathlib import Path
 
 import casadi as ca
@@ -46,7 +48,7 @@ import pytest
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import EARTH_RADIUS_FT, _sandbox, _symfd_input, spherical_planet  # noqa: E402
+from jsbsim_support import _sandbox, _symfd_input  # noqa: E402
 
 from symfd.aircraft.aero import AeroInput  # noqa: E402
 from symfd.atmosphere import GAMMA, R_AIR, Atmosphere, AtmosphereState  # noqa: E402
@@ -57,7 +59,8 @@ from symfd.linearize import change_states, linearize  # noqa: E402
 from symfd.modes import classify_modes  # noqa: E402
 from symfd.trim import trim  # noqa: E402
 
-RADIUS_FT = 1e4 * EARTH_RADIUS_FT
+RADIUS_FT = 1e4 * 20925646.32546
+"""The planet's radius, 1e4 times JSBSim's Earth's [ft]."""
 G0_FT = 9.80665 / FT
 """Standard gravity [ft/s^2]: the planet's GM is G0 R^2."""
 LBF = 4.4482216152605
@@ -95,16 +98,66 @@ class _LocalAtmosphere(Atmosphere):
         return AtmosphereState(t, rho * R_AIR * t, rho, a)
 
 
-def _fdm(name: str, tmp: Path, surfaces=(), **strip):
-    """JSBSim on a stripped copy; ``surfaces``: properties to create (at 0) before the
-    first frame, which without the FCS nothing else writes."""
-    xml = _sandbox(name, tmp, air_angle_rates=False, **strip)
+_FCS = r"<flight_control\b.*?</flight_control>"
+_ENGINE_FILES = r"<engine\s+file=\"([^\"]+)\""
+_RATES_OF_AIR_ANGLES = r"<property>\s*aero/(?:alpha|beta)dot-(?:rad|deg)_sec\s*</property>"
+
+
+def _copy(name: str, tmp: Path, afterburner: bool, fcs: bool) -> Path:
+    """The sandbox copy (:func:`jsbsim_support._sandbox`), edited: every read of
+    ``aero/alphadot-*`` and ``aero/betadot-*`` is the value 0 (symfd's steady-flight
+    assumption); ``fcs=False`` removes ``<flight_control>`` (the surface positions are
+    then plain properties set from outside: no actuator, no feedback);
+    ``afterburner=False`` puts copies of the engine files with ``<augmented>0`` in the
+    aircraft's ``Engines`` folder, which JSBSim and symfd search before the shared one
+    (for an engine with ``augmethod`` 2, whose afterburner adds thrust only for a throttle
+    above 1, FGTurbine's thrust up to full military throttle is the same)."""
+    xml = _sandbox(name, tmp)
+    text = re.sub(_RATES_OF_AIR_ANGLES, "<value>0</value>", xml.read_text())
+    if not fcs:
+        text = re.sub(_FCS, "", text, flags=re.S)
+    if not afterburner:
+        (xml.parent / "Engines").mkdir(exist_ok=True)
+        for engine in set(re.findall(_ENGINE_FILES, text)):
+            spec = (tmp / "engine" / f"{engine}.xml").read_text()
+            assert re.search(r"<augmethod>\s*2\s*</augmethod>", spec)
+            (xml.parent / "Engines" / f"{engine}.xml").write_text(
+                re.sub(r"<augmented>[^<]*</augmented>", "<augmented>0</augmented>", spec))
+    xml.write_text(text)
+    return xml
+
+
+def _planet(fdm, tmp: Path) -> None:
+    """A non-rotating spherical planet of radius RADIUS_FT, point-mass gravity G0 at the
+    surface (gravity model 0)."""
+    planet = tmp / "sphere.xml"
+    planet.write_text('<?xml version="1.0"?><planet name="sphere">'
+                      f'<equatorial_radius unit="FT">{RADIUS_FT!r}</equatorial_radius>'
+                      f'<polar_radius unit="FT">{RADIUS_FT!r}</polar_radius>'
+                      '<rotation_rate unit="RAD/SEC">0</rotation_rate>'
+                      f'<GM unit="FT3/SEC2">{G0_FT * RADIUS_FT**2!r}</GM><J2>0</J2></planet>')
+    assert fdm.load_planet(str(planet), False)
+    fdm["simulation/gravity-model"] = 0
+
+
+def _surface_import(xml: Path):
+    """symfd's import of ``xml`` with the surface positions the aerodynamics read as its
+    controls (not the pilot commands of the flight-control chain, where the import can
+    take the chain): the comparisons here are of the surfaces."""
+    surfaces = {"fcs": False} if "fcs" in inspect.signature(import_jsbsim).parameters else {}
+    return import_jsbsim(xml, **surfaces).aircraft
+
+
+def _fdm(name: str, tmp: Path, surfaces=(), afterburner: bool = True, fcs: bool = True):
+    """JSBSim on an edited copy (:func:`_copy`); ``surfaces``: properties to create (at 0)
+    before the first frame, which without the FCS nothing else writes."""
+    xml = _copy(name, tmp, afterburner, fcs)
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
     for prop in surfaces:
         fdm[prop] = 0.0
-    spherical_planet(fdm, tmp, RADIUS_FT, G0_FT * RADIUS_FT**2)
+    _planet(fdm, tmp)
     fdm["gear/gear-cmd-norm"] = 0.0
     fdm["gear/gear-pos-norm"] = 0.0
     fdm["propulsion/set-running"] = -1
@@ -167,7 +220,7 @@ def _case(name: str, tmp_path_factory) -> tuple:
     afterburner = AIRCRAFT[name]["afterburner"]
     trim_fdm, xml = _fdm(name, tmp_path_factory.mktemp(f"trim_{name}"),
                          afterburner=afterburner)
-    aircraft = import_jsbsim(xml).aircraft
+    aircraft = _surface_import(xml)
     plain_fdm, _ = _fdm(name, tmp_path_factory.mktemp(f"plain_{name}"),
                         aircraft.aero.control_properties, afterburner=afterburner,
                         fcs=False)
@@ -592,7 +645,7 @@ def test_f16_speedbrake_limits_are_jsbsim_travel(tmp_path):
     the speedbrake command at 1, then at 0), so the control deploys one way and trim holds
     it (it was a +-30 deg 'pitch' effector that trim moved)."""
     fdm, xml = _fdm("f16", tmp_path)
-    aircraft = import_jsbsim(xml).aircraft
+    aircraft = _surface_import(xml)
     fdm["ic/h-sl-ft"] = 10000.0
     fdm["ic/vt-fps"] = 500.0
     fdm.run_ic()
@@ -635,11 +688,9 @@ def test_surface_read_in_radians_takes_the_limits_written_in_degrees(tmp_path):
     """A small aircraft whose FCS writes fcs/elevator-pos-deg (-25 to 15 deg) and whose
     aerodynamics read fcs/elevator-pos-rad: the control's limits are those positions in
     radians (FGFCS::SetDePos: one quantity in two units)."""
-    from symfd.aircraft import load_aircraft
-
     xml = tmp_path / "deg.xml"
     xml.write_text(_KINEMATIC_DEG)
-    control = load_aircraft(xml).controls[0]
+    control = _surface_import(xml).controls[0]
     assert control.name == "elevator_pos_rad"
     assert (control.min, control.max) == pytest.approx((math.radians(-25), math.radians(15)),
                                                        rel=1e-15)
