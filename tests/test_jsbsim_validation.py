@@ -75,11 +75,11 @@ STATES = ("u", "v", "w", "z", "p", "q", "r", "phi", "theta", "psi")
 """The states compared (x and y are ignorable: nothing depends on them)."""
 
 AIRCRAFT = {
-    # name: engines read with their afterburner, held controls, conditions (h [ft],
-    # Mach, phi [deg]; the linear models' level condition off the tables' breakpoints)
-    "737": dict(afterburner=True, fix={}, level=(21000.0, 0.62),
+    # name: engines read with their afterburner, conditions (h [ft], Mach, phi [deg];
+    # the linear models' level condition off the tables' breakpoints)
+    "737": dict(afterburner=True, level=(21000.0, 0.62),
                 turns=[(20000.0, 0.6, 30.0), (30000.0, 0.78, 25.0)]),
-    "f16": dict(afterburner=False, fix={}, level=(10000.0, 0.5),
+    "f16": dict(afterburner=False, level=(10000.0, 0.5),
                 turns=[(10000.0, 0.5, 30.0), (20000.0, 0.7, 30.0)]),
 }
 
@@ -248,19 +248,19 @@ def _symfd_model(fdm, aircraft, h_ft: float, attitude: str = "euler"):
     return build_model(aircraft, attitude=attitude, atmosphere=air, parameters={"g": grav})
 
 
-def _free_controls(aircraft, fix) -> list[str]:
+def _free_controls(aircraft) -> list[str]:
+    """The controls trim adjusts: the pitch, roll, yaw and thrust effectors."""
     roles = aircraft.roles
-    return [c for c in (*roles.pitch, *roles.roll, *roles.yaw, *roles.thrust) if c not in fix]
+    return [*roles.pitch, *roles.roll, *roles.yaw, *roles.thrust]
 
 
-def _symfd_trim(model, name: str, h_ft: float, speed: float, phi: float, grav: float):
+def _symfd_trim(model, h_ft: float, speed: float, phi: float, grav: float):
     """symfd's trim of JSBSim's conditions: level flight, or JSBSim's turn (turn rate
     g tan(phi)/V, phi held, beta free)."""
-    fix = AIRCRAFT[name]["fix"]
     if phi == 0.0:
-        return trim(model, altitude=h_ft * FT, airspeed=speed, fix=fix)
+        return trim(model, altitude=h_ft * FT, airspeed=speed)
     return trim(model, altitude=h_ft * FT, airspeed=speed, maneuver="turn",
-                turn_rate=grav * math.tan(phi) / speed, fix={**fix, "phi": phi},
+                turn_rate=grav * math.tan(phi) / speed, fix={"phi": phi},
                 free=["n_y"])
 
 
@@ -410,7 +410,7 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude):
     fdm.run_ic()
     speed = g("velocities/vt-fps") * FT
     grav = g("accelerations/gravity-ft_sec2") * FT
-    result = _symfd_trim(model, name, h_ft, speed, phi, grav)
+    result = _symfd_trim(model, h_ft, speed, phi, grav)
     assert result.max_residual < 1e-9
     euler = model if attitude == "euler" else _symfd_model(fdm, aircraft, h_ft)
     if not _jsbsim_trim(fdm, h_ft, mach, phi):
@@ -425,7 +425,7 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude):
     np.testing.assert_allclose(r_j, reported, rtol=0,
                                atol=2 * MASS_UNIT_GAP * grav / math.cos(phi) + 1e-9)
     assert np.all(np.abs(r_j) <= JSBSIM_TOLERANCE)
-    symfd_euler = result if attitude == "euler" else _symfd_trim(euler, name, h_ft, speed,
+    symfd_euler = result if attitude == "euler" else _symfd_trim(euler, h_ft, speed,
                                                                  phi, grav)
     sens = _Sensitivity(symfd_euler, point)
     solution = {**symfd_euler.states, **symfd_euler.inputs}
@@ -545,16 +545,16 @@ LINEAR_CASES = [("737", 0.0, "euler"), ("737", 30.0, "euler"), ("f16", 0.0, "eul
                 ("f16", 30.0, "quaternion")]
 
 
-def _linear_point(fdm, aircraft, name: str, h_ft: float, speed: float, phi: float,
+def _linear_point(fdm, aircraft, h_ft: float, speed: float, phi: float,
                   grav: float, attitude: str):
     """symfd's exact trim and its linear model in the states u, v, w, x, y, z, p, q, r,
     phi, theta, psi: level, or JSBSim's turn (Euler), or a turn at bank phi with zero
     lateral force (quaternion: phi is not a state). Both turns keep beta off 0, where
     the lateral tables have a breakpoint (a kink central differences would straddle)."""
     model = _symfd_model(fdm, aircraft, h_ft, attitude)
-    result = (trim(model, altitude=h_ft * FT, airspeed=speed, maneuver="turn", bank=phi,
-                   fix=AIRCRAFT[name]["fix"]) if phi and attitude != "euler" else
-              _symfd_trim(model, name, h_ft, speed, phi, grav))
+    result = (trim(model, altitude=h_ft * FT, airspeed=speed, maneuver="turn", bank=phi)
+              if phi and attitude != "euler" else
+              _symfd_trim(model, h_ft, speed, phi, grav))
     assert phi == 0.0 or abs(result.outputs["beta"]) > 1e-4
     lm = linearize(model, result)
     if attitude == "quaternion":
@@ -585,7 +585,7 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_d
     g = fdm.get_property_value
     speed = g("velocities/vt-fps") * FT
     grav = g("accelerations/gravity-ft_sec2") * FT
-    result, lm = _linear_point(fdm, aircraft, name, h_ft, speed, math.radians(phi_deg),
+    result, lm = _linear_point(fdm, aircraft, h_ft, speed, math.radians(phi_deg),
                                grav, attitude)
     point = {**lm.x0, **result.inputs}
     at_trim = _jsbsim_derivatives(plain, aircraft, point)
@@ -593,7 +593,7 @@ def test_linear_model_agrees_with_jsbsim_differences(cases, figures, name, phi_d
                                / math.cos(math.radians(phi_deg)) + 1e-9)
     loads = _loads_gap(plain, aircraft)
     assert loads < 1e-9
-    columns = [*STATES, *_free_controls(aircraft, AIRCRAFT[name]["fix"])]
+    columns = [*STATES, *_free_controls(aircraft)]
     rows = [lm.states.index(s) for s in STATES]
     exact = np.hstack([lm.A[np.ix_(rows, rows)], lm.B[np.ix_(rows, [
         lm.inputs.index(c) for c in columns[len(STATES):]])]])
