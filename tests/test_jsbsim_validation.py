@@ -399,8 +399,10 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude):
     are within its tolerance; (3) symfd's trim differs from JSBSim's by the Newton step
     -J^-1 r of symfd's trim equations at JSBSim's point (to 5 %, the step's second-order
     term); (4) every quantity (alpha, beta, theta, surfaces, throttle, thrust) differs by
-    at most the bound |dy/dz J^-1| tol that JSBSim's tolerance allows. Where JSBSim's
-    trim does not converge the case is skipped, saying so."""
+    at most the bound |dy/dz J^-1| tol that JSBSim's tolerance allows, plus the exact
+    first-order effect |dy/dz J^-1 dg| of the inputs symfd holds where JSBSim's FCS moves
+    them (dg: the change of symfd's trim equations from JSBSim's values to symfd's). Where
+    JSBSim's trim does not converge the case is skipped, saying so."""
     name, h_ft, mach, phi_deg = condition
     _, fdm, _, aircraft = cases(name)
     phi = math.radians(phi_deg)
