@@ -37,7 +37,6 @@ of all tests are printed as one table at the end of the module.
 
 from __future__ import annotations
 
-import inspect
 import math
 import re
 from pathlib import Path
@@ -144,8 +143,7 @@ def _surface_import(xml: Path):
     """symfd's import of ``xml`` with the surface positions the aerodynamics read as its
     controls (not the pilot commands of the flight-control chain, where the import can
     take the chain): the comparisons here are of the surfaces."""
-    surfaces = {"fcs": False} if "fcs" in inspect.signature(import_jsbsim).parameters else {}
-    return import_jsbsim(xml, **surfaces).aircraft
+    return import_jsbsim(xml, fcs=False).aircraft
 
 
 def _fdm(name: str, tmp: Path, surfaces=(), afterburner: bool = True, fcs: bool = True):
@@ -420,7 +418,7 @@ def test_turn_trim_agrees_with_jsbsim_trim(cases, figures, condition, attitude):
                     f"{mach:g}, phi {phi_deg:g} deg")
     point = _jsbsim_point(fdm, euler, aircraft)
     x_j, u_j = _vector(euler.states.names, point), _vector(euler.inputs.names, point)
-    xdot = np.ravel(euler.f(x_j, u_j, euler.default_parameters))
+    xdot = np.array(euler.f(x_j, u_j, euler.default_parameters)).ravel()
     r_j = np.array([xdot[euler.states.names.index(k)] for k in "uvwpqr"])
     reported = np.array([g(f"accelerations/{k}") for k in ACCELERATIONS])
     reported[:3] *= FT
