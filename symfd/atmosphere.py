@@ -24,6 +24,7 @@ import re
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import Any
 
 import casadi as ca
@@ -322,6 +323,39 @@ def _us76_base_values() -> tuple[tuple[float, ...], tuple[float, ...]]:
 
 _BASE_TEMPERATURES, _BASE_PRESSURES = _us76_base_values()
 
+# Per layer, the two pressure-law constants of eq. 33 written as one formula
+# ``P = P_b (TM_b / TM)^k exp(c (H - H_b))``: eq. 33a has ``k = g0 M0 / (R* L_b)`` and
+# ``c = 0``, eq. 33b (isothermal, ``L_b = 0``) has ``k = 0`` and ``c = -g0 M0 / (R* TM_b)``.
+_POWER_EXPONENTS: tuple[float, ...] = tuple(
+    0.0 if L == 0.0 else G0 * M0 / (R_STAR * L) for L in _LAPSE_RATES
+)
+_EXPONENTIAL_RATES: tuple[float, ...] = tuple(
+    -G0 * M0 / (R_STAR * Tb) if L == 0.0 else 0.0
+    for L, Tb in zip(_LAPSE_RATES, _BASE_TEMPERATURES, strict=True)
+)
+
+
+def _interval_indicators(x: Scalar, edges: Sequence[float]) -> list[Scalar]:
+    """0/1 indicators of the intervals ``(-inf, e_0), [e_0, e_1), ..., [e_last, inf)`` of ``x``.
+
+    Exactly one is 1 (the last for NaN). Each is a difference of two comparisons, so they
+    have zero derivative and cost no transcendental function.
+    """
+    below = [1.0 * (x < e) for e in edges]
+    return [below[0], *(b - a for a, b in pairwise(below)), 1.0 - below[-1]]
+
+
+def _select(indicators: Sequence[Scalar], values: Sequence[float]) -> Scalar:
+    """``values[i]`` of the interval whose indicator is 1: ``sum_i indicator_i values_i``.
+
+    Exact (one term is ``1 * values[i]``, the others are 0); zero values add no term.
+    """
+    out: Scalar = 0.0 * indicators[0]
+    for indicator, value in zip(indicators, values, strict=True):
+        if value != 0.0:
+            out = out + indicator * value
+    return out
+
 
 def _molecular_weight_ratio(h: Scalar) -> Scalar:
     """``M/M0`` at geometric altitude ``h`` [-]: 1 below 80 km, Table 8 linearly up to 86 km.
@@ -355,11 +389,14 @@ class StandardAtmosphere1976(Atmosphere):
     So ``P = rho R* T / M`` holds everywhere and ``P = rho R T`` with
     ``R = R*/M0`` below 80 km.
 
-    Symbolic evaluation: the layer is selected with ``backend.where``
-    (``casadi.if_else``) and the altitude fed to each layer's formula is first
-    clamped into that layer, so no branch, used or not, can produce NaN/inf in
-    the value or its derivatives. Outside 0 to 86 km the bottom and top layer
-    formulas are continued from -5 km to 100 km; beyond, the values are held.
+    Evaluation (one code path for numbers and CasADi expressions): the layer's
+    constants are selected first, as a piecewise-constant function of ``H`` (0/1
+    interval indicators, no arithmetic on the altitude), and then one power law and
+    one exponential are evaluated, the layer's unused one with a zero exponent. So a
+    call costs one ``pow`` and one ``exp`` whatever the layer, and no formula is ever
+    evaluated outside its own layer (no NaN/inf in the value or its derivatives).
+    Outside 0 to 86 km the bottom and top layer formulas are continued from -5 km to
+    100 km; beyond, the values are held.
 
     Attributes
     ----------
@@ -382,24 +419,22 @@ class StandardAtmosphere1976(Atmosphere):
 
     @staticmethod
     def _layer_select(h_geo: Scalar) -> tuple[Scalar, Scalar]:
-        """Molecular-scale temperature [K] and pressure [Pa] at geopotential altitude ``h_geo``."""
-        n = len(_LAYER_BASES)
-        t_m: Scalar = 0.0
-        p: Scalar = 0.0
-        for i in reversed(range(n)):
-            Hb, L = _LAYER_BASES[i], _LAPSE_RATES[i]
-            lo = None if i == 0 else Hb
-            hi = None if i == n - 1 else _LAYER_BASES[i + 1]
-            Hc = _clamp(h_geo, lo, hi)  # keeps this layer's formula defined for any h_geo
-            Tb, Pb = _BASE_TEMPERATURES[i], _BASE_PRESSURES[i]
-            t_i = _layer_temperature(Hc, Hb, Tb, L)
-            p_i = _layer_pressure(Hc, Hb, Tb, Pb, L)
-            if hi is None:
-                t_m, p = t_i, p_i
-            else:
-                in_layer_or_below = h_geo < hi
-                t_m = bk.where(in_layer_or_below, t_i, t_m)
-                p = bk.where(in_layer_or_below, p_i, p)
+        """Molecular-scale temperature [K] and pressure [Pa] at geopotential altitude ``h_geo``.
+
+        The layer's constants are selected first (piecewise constant in ``h_geo``, layer
+        ``i`` on ``[H_i, H_{i+1})``, the bottom and top layers continued beyond), then
+        eqs. 23 and 33 are evaluated once: one power law and one exponential, of which
+        the layer's unused one has a zero exponent (exactly 1).
+        """
+        layer = _interval_indicators(h_geo, _LAYER_BASES[1:])
+        Hb, Tb, Pb, L, k, c = (
+            _select(layer, values)
+            for values in (_LAYER_BASES, _BASE_TEMPERATURES, _BASE_PRESSURES, _LAPSE_RATES,
+                           _POWER_EXPONENTS, _EXPONENTIAL_RATES)
+        )
+        dH = h_geo - Hb
+        t_m = Tb + L * dH
+        p = Pb * bk.power(Tb / t_m, k) * bk.exp(c * dH)
         return t_m, p
 
 
