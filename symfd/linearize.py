@@ -120,7 +120,9 @@ def linearize(model: Model, point: Any, u: Any = None, p: Any = None,
     """The linear model of ``model`` at ``point`` (a TrimResult, or a state vector with ``u``).
 
     ``outputs`` names the rows of C and D (default: airspeed, alpha, beta, gamma,
-    load factors and h, those the model has).
+    load factors and h, those the model has). The point is validated like any
+    numeric model call; the outputs, the four Jacobians and the motion map are then
+    one call of a cached Function (:func:`_point_function`).
     """
     if hasattr(point, "x") and hasattr(point, "u"):
         x, u = point.x, point.u
@@ -129,22 +131,57 @@ def linearize(model: Model, point: Any, u: Any = None, p: Any = None,
         x = point
         if u is None:
             raise ModelError("give the input vector u with a state vector")
-    p = model.default_parameters if p is None else p
-    y_all = model.output_dict(x, u, p)  # validates sizes and the point
+    x, u, p = model.checked_point(x, u, p)
     names = _output_names(model, outputs)
-    fun = _buffered(model, ("linearization", tuple(names)),
-                    lambda: _cached_function(model, tuple(names)))
-    a, b, c, d = (m.reshape(shape, order="F") for m, shape in zip(
-        fun(*(np.ravel(v) for v in (x, u, p))), _shapes(fun.fun), strict=True))
-    units = {v.name: v.unit for v in (*model.states, *model.inputs, *model.outputs)}
+    fun = _buffered(model, ("linear_point", tuple(names)),
+                    lambda: _point_function(model, tuple(names)))
+    y, *matrices = (m.reshape(shape, order="F") for m, shape in zip(
+        fun(x, u, p), _shapes(fun.fun), strict=True))
+    a, b, c, d = matrices[:4]
+    y_all = dict(zip(model.outputs.names, y.ravel().tolist(), strict=True))
+    motion = None if len(matrices) == 4 else MotionMap(
+        matrices[4], tuple(model.states.names), float(matrices[5][0, 0]))
+    static = _static_data(model)
     return LinearModel(
         A=a, B=b, C=c, D=d, states=list(model.states.names), inputs=list(model.inputs.names),
-        outputs=names, units=units, motion=motion_map(model, x, u, p),
-        x0=dict(zip(model.states.names, map(float, np.ravel(x)), strict=True)),
-        u0=dict(zip(model.inputs.names, map(float, np.ravel(u)), strict=True)),
-        y0={n: float(y_all[n]) for n in model.outputs.names},
-        model_name=model.name, reference_speed=float(y_all.get("airspeed", 1.0)),
-        input_groups=_input_groups(model))
+        outputs=names, units=dict(static.units), motion=motion,
+        x0=dict(zip(model.states.names, x.tolist(), strict=True)),
+        u0=dict(zip(model.inputs.names, u.tolist(), strict=True)),
+        y0=y_all, model_name=model.name, reference_speed=float(y_all.get("airspeed", 1.0)),
+        input_groups=None if static.groups is None else {
+            g: list(v) for g, v in static.groups.items()})
+
+
+@dataclass(frozen=True)
+class _StaticData:
+    """What :func:`linearize` copies into every linear model of one model: units by name,
+    control groups (None without an aircraft)."""
+
+    units: dict[str, str]
+    groups: dict[str, tuple[str, ...]] | None
+
+
+def _static_data(model: Model) -> _StaticData:
+    def build() -> _StaticData:
+        groups = _input_groups(model)
+        return _StaticData(
+            {v.name: v.unit for v in (*model.states, *model.inputs, *model.outputs)},
+            None if groups is None else {g: tuple(v) for g, v in groups.items()})
+
+    return model.cached(("linearization", "static"), build)
+
+
+def _point_function(model: Model, names: tuple[str, ...]) -> ca.Function:
+    """``<model>_linear_point(x, u, p) -> (y, A, B, C, D[, M, airspeed])``: every output,
+    the Jacobians of :func:`linearization_function` for ``names`` and, for a model with
+    an attitude form, the motion map of :func:`motion_map`, in one Function."""
+    args = [model.x, model.u, model.p]
+    outs = [model.y, *_cached_function(model, names).call(args)]
+    motion = _motion_function(model)
+    if motion is not None:
+        outs += motion.call(args)
+    out_names = ["y", "A", "B", "C", "D"] + ([] if motion is None else ["M", "airspeed"])
+    return ca.Function(f"{model.name}_linear_point", args, outs, ["x", "u", "p"], out_names)
 
 
 def _input_groups(model: Model) -> dict[str, list[str]] | None:
@@ -157,8 +194,10 @@ def _input_groups(model: Model) -> dict[str, list[str]] | None:
 
 
 def _buffered(model: Model, key: tuple[Any, ...], build: Any) -> BufferedFunction:
-    """The cached Function of ``key`` for numeric calls through buffers."""
-    return model.cached(("buffered", *key), lambda: BufferedFunction(_dense(build())))
+    """The cached Function of ``key`` for numeric calls through buffers; compiled C (cached
+    on disk per model hash) once it is hot, see :class:`symfd.compiled.BufferedFunction`."""
+    return model.cached(("buffered", *key), lambda: BufferedFunction(
+        _dense(build()), model.cached(("linearization", "hash"), model.hash)))
 
 
 def _dense(fun: ca.Function) -> ca.Function:

@@ -389,6 +389,19 @@ class Model:
             return xn, un, pn
         return x, u, p
 
+    def checked_point(self, x: Any, u: Any, p: Any = None) -> tuple[Array, Array, Array]:
+        """``(x, u, p)`` as float vectors, validated as in every numeric model call.
+
+        Raises
+        ------
+        ModelError
+            for a wrong size, a non-finite or unphysical value, or a symbolic entry
+        """
+        x, u, p = self._prepare(x, u, p)
+        if bk.is_symbolic(x, u, p):
+            raise ModelError("expected a numeric operating point, got a symbolic x, u or p")
+        return x, u, p
+
     def _call(self, fun: ca.Function, x: Any, u: Any, p: Any) -> Any:
         x, u, p = self._prepare(x, u, p)
         out = fun(x, u, p)

@@ -11,6 +11,7 @@ import numpy as np
 from symfd.aircraft import inertia_problem
 from symfd.atmosphere import Atmosphere
 from symfd.attitude import check_euler_rate_singularity
+from symfd.compiled import BufferedFunction
 from symfd.eom.rigid_body import inertia_matrix
 from symfd.errors import AirDataError, ModelError
 from symfd.model import Variable, VariableSet
@@ -120,11 +121,13 @@ def air_check(fun: ca.Function, atmosphere: Atmosphere
               ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
     """A numeric check: airspeed > 0 and altitude inside the atmosphere's range.
 
-    ``fun(x, u, p) -> (airspeed, h)``.
+    ``fun(x, u, p) -> (airspeed, h)``, called through buffers (no DM conversion: the check
+    runs before every numeric model call).
     """
+    buffered = BufferedFunction(fun)
 
     def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
-        speed, altitude = (float(v) for v in fun(x, u, p))
+        speed, altitude = (float(v[0]) for v in buffered(x, u, p))
         if not speed > 0:
             raise AirDataError(f"airspeed is {speed:g} m/s: alpha and beta are undefined at "
                                "zero airspeed (expected an air-relative speed > 0)")
