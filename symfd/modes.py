@@ -68,7 +68,7 @@ ignorable positions x, y take no part in naming. V0 defaults to |A[w, q]|
 
 from __future__ import annotations
 
-import cmath
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -257,41 +257,78 @@ def _group(state: str) -> str | None:
     return _GROUP_OF.get(state)
 
 
-def _scales(names: Sequence[str], units: dict[str, str], lam: complex,
-            reference_speed: float, neutral: bool) -> np.ndarray:
-    """Per-variable factors that make eigenvector components dimensionless angles."""
-    mag = abs(lam)
-    out = []
+@dataclass(frozen=True)
+class _Layout:
+    """What naming needs to know of the variables, independent of the point.
+
+    Attributes
+    ----------
+    unit_factor : per variable, the factor from its unit to SI/radians
+    velocity, rate, position : per variable, whether it is a velocity, rate or position
+    drifting : per variable, whether it is an ignorable position (x, y: group 'position')
+    groups : the groups in the order of the variables ('other' for unknown variables)
+    members : (variables x groups) 0/1 membership
+    """
+
+    unit_factor: np.ndarray
+    velocity: np.ndarray
+    rate: np.ndarray
+    position: np.ndarray
+    drifting: np.ndarray
+    groups: tuple[str, ...]
+    members: np.ndarray
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(names: tuple[str, ...], units: tuple[tuple[str, str], ...]) -> _Layout:
+    unit_of = dict(units)
+    factors = []
     for s in names:
-        unit = units.get(s, "")
-        if s in VELOCITY_STATES:
-            factor = 1.0 / reference_speed
-        elif s in RATE_STATES:  # rates and angles are not comparable at lambda = 0
-            factor = 1.0 if neutral else 1.0 / mag
-        elif s in POSITION_STATES:
-            factor = STANDARD_GRAVITY / reference_speed**2  # g dh / V0^2 ~ dV / V0
-        else:
-            factor = 1.0
-        if unit in ("deg", "deg/s"):
-            factor *= ANGLE_UNITS["deg"]
-        elif unit in ("ft/s", "ft"):
-            factor *= LENGTH_UNITS[unit]
-        out.append(factor)
-    return np.array(out)
+        unit = unit_of.get(s, "")
+        factors.append(ANGLE_UNITS["deg"] if unit in ("deg", "deg/s")
+                       else LENGTH_UNITS[unit] if unit in ("ft/s", "ft") else 1.0)
+    group_of = [_group(s) or "other" for s in names]
+    groups = tuple(dict.fromkeys(group_of))
+    members = np.array([[float(g == name) for name in groups] for g in group_of]).reshape(
+        len(names), len(groups))
+    return _Layout(np.array(factors), *(np.array([s in kind for s in names], dtype=bool)
+                                        for kind in (VELOCITY_STATES, RATE_STATES,
+                                                     POSITION_STATES)),
+                   np.array([g == "position" for g in group_of], dtype=bool), groups, members)
 
 
-def _content(vec: np.ndarray, names: Sequence[str], scales: np.ndarray,
-             include_positions: bool) -> dict[str, float]:
-    """Share of the dimensionless eigenvector in each group (sums to 1)."""
-    scaled = np.abs(vec) * scales
-    groups: dict[str, float] = {}
-    for s, c in zip(names, scaled, strict=True):
-        g = _group(s) or "other"
-        if g == "position" and not include_positions:
-            continue
-        groups[g] = groups.get(g, 0.0) + float(c**2)
-    total = sum(groups.values())
-    return {g: v / total for g, v in groups.items()} if total > 0 else groups
+def _scales(layout: _Layout, lam: np.ndarray, reference_speed: float,
+            neutral: np.ndarray) -> np.ndarray:
+    """Factors that make eigenvector components dimensionless angles: one row per root of
+    ``lam``, one column per variable. Velocities over V0, positions times g/V0^2 (g dh/V0^2
+    ~ dV/V0), rates over |lambda| (rates and angles are not comparable at lambda = 0, so a
+    neutral root's rates are taken as they are), each in SI/radians."""
+    fixed = np.where(layout.velocity, 1.0 / reference_speed,
+                     np.where(layout.position, STANDARD_GRAVITY / reference_speed**2, 1.0))
+    magnitude = np.where(neutral, 1.0, np.abs(lam))
+    per_root = np.where(layout.rate[None, :] & ~neutral[:, None], 1.0 / magnitude[:, None],
+                        1.0)
+    return per_root * (fixed * layout.unit_factor)[None, :]
+
+
+def _contents(scaled: np.ndarray, layout: _Layout, neutral: np.ndarray
+              ) -> list[dict[str, float]]:
+    """Share of each row's dimensionless eigenvector (``scaled``, magnitudes) in each group
+    (sums to 1), the groups in the order of the variables; positions only for neutral
+    roots (the others drift along)."""
+    sums = scaled**2 @ layout.members
+    out: list[dict[str, float]] = [{} for _ in range(len(neutral))]
+    drifting = np.array([g == "position" for g in layout.groups], dtype=bool)
+    for with_positions in (False, True):
+        rows = np.flatnonzero(neutral == with_positions)
+        cols = np.flatnonzero(drifting <= with_positions)
+        part = sums[np.ix_(rows, cols)]
+        total = part.sum(axis=1, keepdims=True)
+        shares = np.divide(part, total, out=part.copy(), where=total > 0)
+        keys = [layout.groups[c] for c in cols.tolist()]
+        for r, row in zip(rows.tolist(), shares.tolist(), strict=True):
+            out[r] = dict(zip(keys, row, strict=True))
+    return out
 
 
 def _reference_speed(a: np.ndarray, states: Sequence[str], units: dict[str, str]) -> float:
@@ -346,46 +383,49 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
                                            attitude, motion)
     if not zero_tol >= 0:
         raise ModelError(f"zero_tol = {zero_tol!r}: expected a non-negative tolerance")
-    a_norm = float(np.linalg.norm(a, 2)) if a.size else 0.0
-    tol = zero_tol * a_norm
-    map_norm = float(np.linalg.norm(mapping, 2)) if mapping.size else 0.0
-    modes: list[Mode] = []
-    own: dict[int, str] = {}
-    unseen = _own_states(states, mapping)
-    for lam, vec, pair in _roots(a):
-        neutral = abs(lam) <= tol
-        if not neutral and _residual(a, lam, vec) > EIGENVECTOR_TOL * a_norm:
-            vec = _null_vector(a, lam, vec)
-        image = mapping @ vec
-        if np.linalg.norm(image) <= UNSEEN_TOL * map_norm * np.linalg.norm(vec):
-            image = np.zeros_like(image)  # moves only what the map does not see (positions)
-        modes.append(_mode(lam, image, pair, names, units, v0, neutral))
-        owner = None if neutral else _owner(vec, image, unseen, states, names, units, lam, v0)
-        if owner is not None:
-            own[len(modes) - 1] = owner
+    a_norm, map_norm = _norm2(a), _norm2(mapping)
+    lam, vecs, pair = _roots(a)
+    neutral = np.abs(lam) <= zero_tol * a_norm
+    vecs = _refined(a, lam, vecs, neutral, a_norm)
+    images = (mapping @ vecs).T  # one row per root
+    moves = np.linalg.norm(images, axis=1) > UNSEEN_TOL * map_norm * np.linalg.norm(vecs, axis=0)
+    images = images * moves[:, None]  # no motion: moves only what the map does not see
+    layout = _layout(tuple(names), tuple(sorted(units.items())))
+    scales = _scales(layout, lam, v0, neutral)
+    modes = _modes(lam, pair, images, scales, names, layout, neutral)
+    own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping), states,
+                  neutral)
     _name_modes(modes)
     for i, state in own.items():  # an engine or actuator mode: named by its state
         modes[i].name, modes[i].dominant_states = state, [state]
     return modes
 
 
+def _norm2(m: np.ndarray) -> float:
+    """The spectral norm (largest singular value), 0 for an empty matrix."""
+    return float(np.linalg.svd(m, compute_uv=False)[0]) if m.size else 0.0
+
+
 def _own_states(states: Sequence[str], mapping: np.ndarray) -> list[int]:
     """States that move no motion variable and are not positions (engine, actuators)."""
     if mapping.shape[1] != len(states):
         return []
-    return [i for i, s in enumerate(states)
-            if s not in POSITION_STATES and not np.any(mapping[:, i])]
+    moved = np.any(mapping, axis=0).tolist()
+    return [i for i, s in enumerate(states) if s not in POSITION_STATES and not moved[i]]
 
 
-def _owner(vec: np.ndarray, image: np.ndarray, unseen: Sequence[int], states: Sequence[str],
-           names: Sequence[str], units: dict[str, str], lam: complex, v0: float) -> str | None:
-    """The own state (see :func:`_own_states`) that dominates a mode, if one does: its
-    magnitude (per unit of its own) exceeds every scaled motion variable's."""
+def _owners(vecs: np.ndarray, motion: np.ndarray, unseen: Sequence[int],
+            states: Sequence[str], neutral: np.ndarray) -> dict[int, str]:
+    """Root index -> the own state (see :func:`_own_states`) that dominates its mode, where
+    one does: its magnitude (per unit of its own) exceeds every scaled motion variable's
+    (``motion``: the scaled magnitudes, one row per root)."""
     if not unseen:
-        return None
-    motion = float(np.max(np.abs(image * _scales(names, units, lam, v0, False))))
-    k = max(unseen, key=lambda i: abs(vec[i]))
-    return states[k] if abs(vec[k]) > motion else None
+        return {}
+    own = np.abs(vecs[list(unseen)])  # own states x roots
+    top = np.argmax(own, axis=0)
+    largest = own[top, np.arange(own.shape[1])]
+    return {i: states[unseen[top[i]]] for i in range(len(neutral))
+            if not neutral[i] and largest[i] > np.max(motion[i], initial=0.0)}
 
 
 def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
@@ -408,24 +448,42 @@ def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
     return names, mapping, units, v0
 
 
-def _roots(a: np.ndarray) -> list[tuple[complex, np.ndarray, bool]]:
-    """(root, eigenvector, is a pair), fastest first; a pair as its upper root."""
+def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Roots (a pair as its upper root), their eigenvectors (columns) and which are pairs,
+    fastest first."""
     lam, vecs = np.linalg.eig(a)
-    scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
-    out = []
-    used = np.zeros(lam.size, dtype=bool)
-    for i in np.argsort(-np.abs(lam)):
-        if used[i]:
+    values = lam.tolist()
+    scale = max(1.0, max(map(abs, values), default=0.0))
+    keep, pair = [], []
+    unused = set(range(len(values)))
+    for i in np.argsort(-np.abs(lam)).tolist():
+        if i not in unused:
             continue
-        used[i] = True
-        pair = False
-        if abs(lam[i].imag) > 1e-12 * scale:
-            j = _conjugate(lam, used, i)
-            if j is not None:
-                used[j] = pair = True
-        upper = lam[i].imag >= 0
-        out.append((complex(lam[i] if upper else np.conj(lam[i])),
-                    vecs[:, i] if upper else np.conj(vecs[:, i]), pair))
+        unused.discard(i)
+        j = _conjugate(values, unused, i) if abs(values[i].imag) > 1e-12 * scale else None
+        if j is not None:
+            unused.discard(j)
+        keep.append(i)
+        pair.append(j is not None)
+    idx = np.array(keep, dtype=int)
+    lower = lam[idx].imag < 0
+    roots, vectors = lam[idx], vecs[:, idx]
+    return (np.where(lower, np.conj(roots), roots),
+            np.where(lower[None, :], np.conj(vectors), vectors), np.array(pair, dtype=bool))
+
+
+def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, neutral: np.ndarray,
+             a_norm: float) -> np.ndarray:
+    """``vecs`` with those of non-neutral roots whose residual exceeds
+    :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of ``A - lam I``."""
+    residual = np.linalg.norm(a @ vecs - vecs * lam[None, :], axis=0) / np.linalg.norm(
+        vecs, axis=0)
+    bad = np.flatnonzero(~neutral & (residual > EIGENVECTOR_TOL * a_norm))
+    if bad.size == 0:
+        return vecs
+    out = vecs.copy()
+    for i in bad:
+        out[:, i] = _null_vector(a, complex(lam[i]), vecs[:, i])
     return out
 
 
@@ -445,36 +503,49 @@ def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
     return float(np.linalg.norm(a @ vec - lam * vec) / np.linalg.norm(vec))
 
 
-def _conjugate(lam: np.ndarray, used: np.ndarray, i: int) -> int | None:
+def _conjugate(values: list[complex], unused: set[int], i: int) -> int | None:
+    """The unused root nearest to the conjugate of root ``i`` (the first of equals), if
+    near enough."""
+    target = values[i].conjugate()
     best, dist = None, math.inf
-    for j in range(lam.size):
-        if not used[j]:
-            d = abs(lam[j] - np.conj(lam[i]))
-            if d < dist:
-                best, dist = j, d
-    return best if dist < 1e-6 * max(1.0, abs(lam[i])) else None
+    for j in sorted(unused):
+        d = abs(values[j] - target)
+        if d < dist:
+            best, dist = j, d
+    return best if dist < 1e-6 * max(1.0, abs(values[i])) else None
 
 
-def _mode(lam: complex, vec: np.ndarray, pair: bool, names: Sequence[str],
-          units: dict[str, str], v0: float, neutral: bool) -> Mode:
-    scales = _scales(names, units, lam, v0, neutral)
-    content = _content(vec, names, scales, include_positions=neutral)
-    dimensionless = vec * scales
-    mags = np.abs(dimensionless)
-    if not neutral:  # x, y only drift along; they are not what the mode is about
-        mags = np.array([0.0 if _group(s) == "position" else m for s, m in zip(names, mags,
-                                                                               strict=True)])
-    k = int(np.argmax(np.abs(dimensionless)))
-    if abs(dimensionless[k]) > 0:  # largest dimensionless component = 1
-        normalised = vec / vec[k] * (1.0 / scales[k])
-        relative = dimensionless / abs(dimensionless[k])  # no underflow in the norm
-        vector = relative / np.linalg.norm(relative)
-    else:  # a neutral root of states outside the motion variables (positions)
-        normalised = vector = np.zeros(len(names), dtype=complex)
-    shape = {s: (float(abs(c)), float(cmath.phase(c))) for s, c in zip(names, normalised,
-                                                                        strict=True)}
-    top = float(np.max(mags)) if mags.size else 0.0
-    dominant = [s for s, c in zip(names, mags, strict=True) if c >= 0.3 * top and c > 0]
+def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.ndarray,
+           names: Sequence[str], layout: _Layout, neutral: np.ndarray) -> list[Mode]:
+    """The (still unnamed) modes of the roots ``lam`` from their eigenvectors' images
+    (rows) and the variables' ``scales`` (rows), all roots at once."""
+    if not lam.size:
+        return []
+    dimensionless = images * scales
+    size = np.abs(dimensionless)
+    contents = _contents(np.abs(images) * scales, layout, neutral)
+    mags = np.where(layout.drifting[None, :] & ~neutral[:, None], 0.0, size)  # x, y drift
+    rows = np.arange(len(lam))
+    k = np.argmax(size, axis=1)
+    lead = size[rows, k]
+    seen = lead > 0  # else a neutral root of states outside the motion variables
+    safe = np.where(seen, lead, 1.0)
+    normalised = np.where(seen[:, None], images / np.where(seen, images[rows, k], 1.0)[:, None]
+                          * (1.0 / scales[rows, k])[:, None], 0.0)
+    relative = dimensionless / safe[:, None]  # largest component 1: no underflow in the norm
+    norms = np.linalg.norm(relative, axis=1)
+    vectors = np.where(seen[:, None], relative / np.where(seen, norms, 1.0)[:, None], 0.0)
+    magnitude, phase = np.abs(normalised).tolist(), np.angle(normalised).tolist()
+    top = np.max(mags, axis=1, initial=0.0)
+    dominant = (mags >= 0.3 * top[:, None]) & (mags > 0)
+    return [_mode(complex(lam[i]), bool(pair[i]), bool(neutral[i]),
+                  dict(zip(names, zip(magnitude[i], phase[i], strict=True), strict=True)),
+                  [s for s, d in zip(names, dominant[i], strict=True) if d], contents[i],
+                  vectors[i]) for i in rows]
+
+
+def _mode(lam: complex, pair: bool, neutral: bool, shape: dict[str, tuple[float, float]],
+          dominant: list[str], content: dict[str, float], vector: np.ndarray) -> Mode:
     wn = float(abs(lam))
     moving = not neutral
     return Mode(
@@ -490,7 +561,8 @@ def _mode(lam: complex, vec: np.ndarray, pair: bool, names: Sequence[str],
 
 
 def _share(mode: Mode, *groups: str) -> float:
-    return sum(mode.content.get(g, 0.0) for g in groups)
+    content = mode.content
+    return sum([content.get(g, 0.0) for g in groups])
 
 
 def _family(mode: Mode) -> str:
@@ -625,11 +697,7 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
     for i in range(1, len(sequence)):
         prev = [t[-1] for t in tracks]
         cur = list(sequence[i])
-        cost = np.ones((len(prev), len(cur)))
-        for a, pm in enumerate(prev):
-            for b, cm in enumerate(cur):
-                if pm is not None:
-                    cost[a, b] = 1.0 - _similarity(pm, cm)
+        cost = 1.0 - _similarities(prev, cur)
         rows, cols = linear_sum_assignment(cost)
         assigned = set()
         for a in range(len(tracks)):
@@ -643,11 +711,21 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
     return tracks
 
 
-def _similarity(a: Mode, b: Mode) -> float:
-    """|cosine| of two modes' dimensionless eigenvectors (0 for a real vs a complex mode)."""
-    if a.vector is None or b.vector is None or a.oscillatory != b.oscillatory:
-        return 0.0
-    if (a.name == "neutral") != (b.name == "neutral"):
-        return 0.0
-    return float(abs(np.vdot(a.vector, b.vector)))
-
+def _similarities(prev: Sequence[Mode | None], cur: Sequence[Mode]) -> np.ndarray:
+    """|cosine| of the modes' dimensionless eigenvectors, all pairs at once (0 for a
+    missing mode or vector, a real against a complex mode, or a neutral against a moving
+    one)."""
+    out = np.zeros((len(prev), len(cur)))
+    rows = [a for a, m in enumerate(prev) if m is not None and m.vector is not None]
+    cols = [b for b, m in enumerate(cur) if m.vector is not None]
+    if not rows or not cols:
+        return out
+    left = [prev[a] for a in rows]
+    right = [cur[b] for b in cols]
+    cosine = np.abs(np.conj(np.array([m.vector for m in left])) @ np.array(
+        [m.vector for m in right]).T)
+    kind = np.array([[m.oscillatory, m.name == "neutral"] for m in left], dtype=bool)
+    other = np.array([[m.oscillatory, m.name == "neutral"] for m in right], dtype=bool)
+    alike = (kind[:, None, 0] == other[None, :, 0]) & (kind[:, None, 1] == other[None, :, 1])
+    out[np.ix_(rows, cols)] = np.where(alike, cosine, 0.0)
+    return out
