@@ -268,6 +268,8 @@ class _Layout:
     drifting : per variable, whether it is an ignorable position (x, y: group 'position')
     groups : the groups in the order of the variables ('other' for unknown variables)
     members : (variables x groups) 0/1 membership
+    moving_groups : indices of the groups that count for a moving (not neutral) root: all
+        but the ignorable positions
     """
 
     unit_factor: np.ndarray
@@ -277,6 +279,7 @@ class _Layout:
     drifting: np.ndarray
     groups: tuple[str, ...]
     members: np.ndarray
+    moving_groups: np.ndarray
 
 
 @functools.lru_cache(maxsize=64)
@@ -294,7 +297,8 @@ def _layout(names: tuple[str, ...], units: tuple[tuple[str, str], ...]) -> _Layo
     return _Layout(np.array(factors), *(np.array([s in kind for s in names], dtype=bool)
                                         for kind in (VELOCITY_STATES, RATE_STATES,
                                                      POSITION_STATES)),
-                   np.array([g == "position" for g in group_of], dtype=bool), groups, members)
+                   np.array([g == "position" for g in group_of], dtype=bool), groups, members,
+                   np.array([i for i, g in enumerate(groups) if g != "position"], dtype=int))
 
 
 def _scales(layout: _Layout, lam: np.ndarray, reference_speed: float,
@@ -317,18 +321,14 @@ def _contents(scaled: np.ndarray, layout: _Layout, neutral: np.ndarray
     (sums to 1), the groups in the order of the variables; positions only for neutral
     roots (the others drift along)."""
     sums = scaled**2 @ layout.members
-    out: list[dict[str, float]] = [{} for _ in range(len(neutral))]
-    drifting = np.array([g == "position" for g in layout.groups], dtype=bool)
-    for with_positions in (False, True):
-        rows = np.flatnonzero(neutral == with_positions)
-        cols = np.flatnonzero(drifting <= with_positions)
-        part = sums[np.ix_(rows, cols)]
+    moving = sums[:, layout.moving_groups]
+    tables = []
+    for part in (moving, sums):
         total = part.sum(axis=1, keepdims=True)
-        shares = np.divide(part, total, out=part.copy(), where=total > 0)
-        keys = [layout.groups[c] for c in cols.tolist()]
-        for r, row in zip(rows.tolist(), shares.tolist(), strict=True):
-            out[r] = dict(zip(keys, row, strict=True))
-    return out
+        tables.append(np.divide(part, total, out=part.copy(), where=total > 0).tolist())
+    keys = ([layout.groups[c] for c in layout.moving_groups.tolist()], list(layout.groups))
+    return [dict(zip(keys[still], tables[still][i], strict=True))
+            for i, still in enumerate(neutral.tolist())]
 
 
 def _reference_speed(a: np.ndarray, states: Sequence[str], units: dict[str, str]) -> float:
@@ -388,7 +388,7 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
     neutral = np.abs(lam) <= zero_tol * a_norm
     vecs = _refined(a, lam, vecs, neutral, a_norm)
     images = (mapping @ vecs).T  # one row per root
-    moves = np.linalg.norm(images, axis=1) > UNSEEN_TOL * map_norm * np.linalg.norm(vecs, axis=0)
+    moves = _norms(images, 1) > UNSEEN_TOL * map_norm * _norms(vecs, 0)
     images = images * moves[:, None]  # no motion: moves only what the map does not see
     layout = _layout(tuple(names), tuple(sorted(units.items())))
     scales = _scales(layout, lam, v0, neutral)
@@ -401,6 +401,12 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
     return modes
 
 
+def _norms(m: np.ndarray, axis: int) -> np.ndarray:
+    """Euclidean norms of the rows (``axis`` 1) or columns (0) of a complex matrix (what
+    ``np.linalg.norm(m, axis=axis)`` computes, without its dispatch)."""
+    return np.sqrt(np.add.reduce((m.conj() * m).real, axis=axis))
+
+
 def _norm2(m: np.ndarray) -> float:
     """The spectral norm (largest singular value), 0 for an empty matrix."""
     return float(np.linalg.svd(m, compute_uv=False)[0]) if m.size else 0.0
@@ -410,7 +416,7 @@ def _own_states(states: Sequence[str], mapping: np.ndarray) -> list[int]:
     """States that move no motion variable and are not positions (engine, actuators)."""
     if mapping.shape[1] != len(states):
         return []
-    moved = np.any(mapping, axis=0).tolist()
+    moved = mapping.any(axis=0).tolist()
     return [i for i, s in enumerate(states) if s not in POSITION_STATES and not moved[i]]
 
 
@@ -476,8 +482,7 @@ def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, neutral: np.ndarr
              a_norm: float) -> np.ndarray:
     """``vecs`` with those of non-neutral roots whose residual exceeds
     :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of ``A - lam I``."""
-    residual = np.linalg.norm(a @ vecs - vecs * lam[None, :], axis=0) / np.linalg.norm(
-        vecs, axis=0)
+    residual = _norms(a @ vecs - vecs * lam[None, :], 0) / _norms(vecs, 0)
     bad = np.flatnonzero(~neutral & (residual > EIGENVECTOR_TOL * a_norm))
     if bad.size == 0:
         return vecs
@@ -508,7 +513,9 @@ def _conjugate(values: list[complex], unused: set[int], i: int) -> int | None:
     near enough."""
     target = values[i].conjugate()
     best, dist = None, math.inf
-    for j in sorted(unused):
+    for j in range(len(values)):
+        if j not in unused:
+            continue
         d = abs(values[j] - target)
         if d < dist:
             best, dist = j, d
@@ -533,24 +540,26 @@ def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.nda
     normalised = np.where(seen[:, None], images / np.where(seen, images[rows, k], 1.0)[:, None]
                           * (1.0 / scales[rows, k])[:, None], 0.0)
     relative = dimensionless / safe[:, None]  # largest component 1: no underflow in the norm
-    norms = np.linalg.norm(relative, axis=1)
+    norms = _norms(relative, 1)
     vectors = np.where(seen[:, None], relative / np.where(seen, norms, 1.0)[:, None], 0.0)
     magnitude, phase = np.abs(normalised).tolist(), np.angle(normalised).tolist()
     top = np.max(mags, axis=1, initial=0.0)
-    dominant = (mags >= 0.3 * top[:, None]) & (mags > 0)
-    return [_mode(complex(lam[i]), bool(pair[i]), bool(neutral[i]),
+    dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
+    return [_mode(root, paired, still,
                   dict(zip(names, zip(magnitude[i], phase[i], strict=True), strict=True)),
                   [s for s, d in zip(names, dominant[i], strict=True) if d], contents[i],
-                  vectors[i]) for i in rows]
+                  vectors[i])
+            for i, (root, paired, still) in enumerate(zip(lam.tolist(), pair.tolist(),
+                                                          neutral.tolist(), strict=True))]
 
 
 def _mode(lam: complex, pair: bool, neutral: bool, shape: dict[str, tuple[float, float]],
           dominant: list[str], content: dict[str, float], vector: np.ndarray) -> Mode:
-    wn = float(abs(lam))
+    wn = abs(lam)
     moving = not neutral
     return Mode(
         name="neutral" if neutral else "",
-        eigenvalues=(complex(lam), complex(np.conj(lam))) if pair else (complex(lam),),
+        eigenvalues=(lam, lam.conjugate()) if pair else (lam,),
         natural_frequency=wn, damping_ratio=float(-lam.real / wn) if moving else math.nan,
         period=float(2 * math.pi / lam.imag) if pair and moving else None,
         time_constant=float(1.0 / abs(lam.real)) if moving and not pair else None,
