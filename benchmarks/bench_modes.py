@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from common import Result, measure, measure_each
 
+from symfd.compiled import COMPILE_AFTER
 from symfd.eom import build_model
 from symfd.linearize import linearize
 from symfd.modes import modes_of, track_modes
@@ -18,16 +19,38 @@ def run(quick: bool) -> list[Result]:
     ref = trim(model, altitude=3050.0, airspeed=102.0)
     repeats, number = (1, 5) if quick else (7, 200)
     lm = linearize(model, ref)
+    for _ in range(COMPILE_AFTER + 1):  # the hot path: compiled C (its compile is not timed)
+        linearize(model, ref)
     rows = [
         Result("modes: linearize", measure(lambda: linearize(model, ref), repeats, number),
-               note="A, B, C, D at the trim (symbolic Jacobians, cached Function)"),
+               note="outputs, A, B, C, D and motion map at the trim: one compiled call"),
         Result("modes: classify", measure(lambda: modes_of(lm), repeats, number),
-               note="eigen-decomposition and naming of 9 modes"),
+               note="eigen-decomposition and naming of 9 modes",
+               baseline=("modes: numpy eig alone",)),
         Result("modes: linearize + classify",
                measure(lambda: modes_of(linearize(model, ref)), repeats, number)),
+        Result("modes: numpy eig alone", measure(lambda: np.linalg.eig(lm.A), repeats, number),
+               note="baseline: numpy.linalg.eig of the same A, nothing else"),
     ]
     speeds = np.linspace(85.0, 180.0, 3 if quick else 20)
     problem = problem_for(model, ref.spec)
+    points, guess = [], ref
+    for v in speeds:
+        guess = problem.solve(ref.spec.with_condition(airspeed=float(v)), guess=guess,
+                              solver="auto")
+        points.append(guess)
+
+    def linearize_classify_track() -> int:
+        return len(track_modes([modes_of(linearize(model, pt)) for pt in points],
+                               model.states.names))
+
+    times, counts = measure_each(linearize_classify_track, 3 if quick else 15,
+                                 warmup=0 if quick else 1)
+    rows.append(Result("modes: linearize + classify + track per point",
+                       [t / speeds.size for t in times], unit="point",
+                       note=f"{speeds.size} trimmed airspeeds 85..180 m/s (trims not timed)",
+                       extra={"tracks": counts[-1], "points": int(speeds.size)},
+                       baseline=("modes: numpy eig alone",)))
 
     def tracked_sweep() -> int:
         guess, lists = ref, []

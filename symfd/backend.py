@@ -196,10 +196,10 @@ def det3(m: Any) -> Any:
             + e(0, 2) * (e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0)))
 
 
-def inv3(m: Any) -> Any:
-    """Inverse of a 3x3 matrix by its adjugate (symbolic zeros stay structural)."""
+def adjugate3(m: Any) -> Any:
+    """Adjugate of a 3x3 matrix, ``det(m) inv(m)`` (symbolic zeros stay structural)."""
     e = lambda i, j: entry(m, i, j)  # noqa: E731
-    adj = matrix([
+    return matrix([
         [e(1, 1) * e(2, 2) - e(1, 2) * e(2, 1), e(0, 2) * e(2, 1) - e(0, 1) * e(2, 2),
          e(0, 1) * e(1, 2) - e(0, 2) * e(1, 1)],
         [e(1, 2) * e(2, 0) - e(1, 0) * e(2, 2), e(0, 0) * e(2, 2) - e(0, 2) * e(2, 0),
@@ -207,7 +207,11 @@ def inv3(m: Any) -> Any:
         [e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0), e(0, 1) * e(2, 0) - e(0, 0) * e(2, 1),
          e(0, 0) * e(1, 1) - e(0, 1) * e(1, 0)],
     ])
-    det = det3(m)
+
+
+def inv3(m: Any) -> Any:
+    """Inverse of a 3x3 matrix by its adjugate (symbolic zeros stay structural)."""
+    adj, det = adjugate3(m), det3(m)
     if is_casadi(adj, det):
         return adj / det
     return adj / np.asarray(det)[..., None, None]

@@ -23,7 +23,8 @@ def solve_affine(residual: Any, unknowns: Any) -> Any:
 
     ``residual = J unknowns + r0`` with ``J`` independent of the unknowns; the
     solution is ``-J^{-1} r0``, by division where ``J`` is diagonal and by the
-    adjugate for a 3x3 ``J`` (symbolic zeros stay structural).
+    adjugate for a 3x3 ``J``, ``-adj(J) r0 / det(J)`` (one division per unknown, not one
+    per entry of the inverse; symbolic zeros stay structural).
     """
     residual, unknowns = ca.SX(residual), ca.SX(unknowns)
     jac = ca.jacobian(residual, unknowns)
@@ -36,7 +37,7 @@ def solve_affine(residual: Any, unknowns: Any) -> Any:
     if all(not jac.has_nz(i, j) for i in range(n) for j in range(n) if i != j):
         return ca.vertcat(*[-r0[i] / jac[i, i] for i in range(n)])
     if n == 3:
-        return bk.matvec(bk.inv3(jac), -r0)
+        return bk.matvec(bk.adjugate3(jac), -r0) / bk.det3(jac)
     return ca.solve(jac, -r0)
 
 
