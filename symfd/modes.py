@@ -702,39 +702,57 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
 
     if not sequence:
         return []
+    features = [_Features.of(list(modes)) for modes in sequence]
     tracks: list[list[Mode | None]] = [[m] for m in sequence[0]]
+    last = list(range(len(tracks)))  # per track, its mode's index at the previous point or -1
     for i in range(1, len(sequence)):
-        prev = [t[-1] for t in tracks]
         cur = list(sequence[i])
-        cost = 1.0 - _similarities(prev, cur)
+        cost = 1.0 - features[i - 1].similarities(last, features[i])
         rows, cols = linear_sum_assignment(cost)
-        assigned = set()
-        for a in range(len(tracks)):
-            tracks[a].append(None)
-        for a, b in zip(rows, cols, strict=True):
+        for track in tracks:
+            track.append(None)
+        last = [-1] * len(tracks)
+        for a, b in zip(rows.tolist(), cols.tolist(), strict=True):
             tracks[a][-1] = cur[b]
-            assigned.add(b)
-        for b, cm in enumerate(cur):
-            if b not in assigned:
-                tracks.append([None] * i + [cm])
+            last[a] = b
+        for b in sorted(set(range(len(cur))) - set(cols.tolist())):
+            tracks.append([None] * i + [cur[b]])
+            last.append(b)
     return tracks
 
 
-def _similarities(prev: Sequence[Mode | None], cur: Sequence[Mode]) -> np.ndarray:
-    """|cosine| of the modes' dimensionless eigenvectors, all pairs at once (0 for a
-    missing mode or vector, a real against a complex mode, or a neutral against a moving
-    one)."""
-    out = np.zeros((len(prev), len(cur)))
-    rows = [a for a, m in enumerate(prev) if m is not None and m.vector is not None]
-    cols = [b for b, m in enumerate(cur) if m.vector is not None]
-    if not rows or not cols:
+@dataclass(frozen=True)
+class _Features:
+    """What tracking compares of the modes at one point: their dimensionless vectors
+    (rows; zero where a mode has none) and kinds."""
+
+    vectors: np.ndarray
+    has_vector: np.ndarray
+    oscillatory: np.ndarray
+    neutral: np.ndarray
+
+    @classmethod
+    def of(cls, modes: Sequence[Mode]) -> _Features:
+        size = next((np.size(m.vector) for m in modes if m.vector is not None), 0)
+        vectors = np.array([np.zeros(size, dtype=complex) if m.vector is None else m.vector
+                            for m in modes], dtype=complex).reshape(len(modes), size)
+        flags = np.array([(m.vector is not None, m.oscillatory, m.name == "neutral")
+                          for m in modes], dtype=bool).reshape(len(modes), 3)
+        return cls(vectors, flags[:, 0], flags[:, 1], flags[:, 2])
+
+    def similarities(self, index: Sequence[int], cur: _Features) -> np.ndarray:
+        """|cosine| of this point's modes ``index`` (-1: none) with the modes of ``cur``;
+        0 for a missing mode or vector, a real against a complex mode, or a neutral
+        against a moving one."""
+        out = np.zeros((len(index), len(cur.has_vector)))
+        rows = np.array(index, dtype=int)
+        valid = rows >= 0
+        if not valid.any() or not out.shape[1]:
+            return out
+        k = rows[valid]
+        cosine = np.abs(np.conj(self.vectors[k]) @ cur.vectors.T)
+        alike = ((self.oscillatory[k][:, None] == cur.oscillatory[None, :])
+                 & (self.neutral[k][:, None] == cur.neutral[None, :])
+                 & self.has_vector[k][:, None] & cur.has_vector[None, :])
+        out[valid] = np.where(alike, cosine, 0.0)
         return out
-    left = [prev[a] for a in rows]
-    right = [cur[b] for b in cols]
-    cosine = np.abs(np.conj(np.array([m.vector for m in left])) @ np.array(
-        [m.vector for m in right]).T)
-    kind = np.array([[m.oscillatory, m.name == "neutral"] for m in left], dtype=bool)
-    other = np.array([[m.oscillatory, m.name == "neutral"] for m in right], dtype=bool)
-    alike = (kind[:, None, 0] == other[None, :, 0]) & (kind[:, None, 1] == other[None, :, 1])
-    out[np.ix_(rows, cols)] = np.where(alike, cosine, 0.0)
-    return out

@@ -130,10 +130,15 @@ def _assert_equal(modes, ref):
         assert [m.content[g] for g in content] == pytest.approx(list(content.values()),
                                                                  rel=1e-12, abs=1e-15)
         assert list(m.shape) == list(shape)
-        largest = max([1.0, *(size for size, _ in shape.values())])
-        for n, (size, phase) in shape.items():  # as complex numbers: a tiny one's phase is noise
-            got = cmath.rect(*m.shape[n])
-            assert abs(got - cmath.rect(size, phase)) <= 1e-12 * largest, n
+        # As complex numbers, up to one common phase: the component the shape is referred
+        # to is the largest dimensionless one, and two can tie exactly in theory (a rate
+        # over |lambda| and its angle), so rounding picks either.
+        got = np.array([cmath.rect(*m.shape[n]) for n in shape])
+        want = np.array([cmath.rect(*v) for v in shape.values()])
+        turn = np.vdot(want, got)
+        turn = turn / abs(turn) if abs(turn) > 0 else 1.0
+        np.testing.assert_allclose(got, want * turn, rtol=0,
+                                   atol=1e-12 * max(1.0, float(np.max(np.abs(want)))))
         assert m.dominant_states == dominant
         np.testing.assert_allclose(m.vector, vector, rtol=0, atol=1e-12)
 
