@@ -253,8 +253,8 @@ def test_derivatives_finite_everywhere_including_outside_range():
 
 
 def test_numeric_evaluation_has_no_floating_point_warnings():
-    # np.where evaluates every layer's formula at every altitude: the per-layer clamping must
-    # keep even the unused branches free of invalid powers, overflow and division by zero.
+    # Every altitude evaluates its own layer's formula only (the layer's constants are
+    # selected first): no invalid powers, overflow or division by zero anywhere.
     with warnings.catch_warnings(), np.errstate(all="raise"):
         warnings.simplefilter("error")
         s = US76.properties(np.linspace(0.0, 86000.0, 2001))
