@@ -294,9 +294,9 @@ def _layout(names: tuple[str, ...], units: tuple[tuple[str, str], ...]) -> _Layo
     groups = tuple(dict.fromkeys(group_of))
     members = np.array([[float(g == name) for name in groups] for g in group_of]).reshape(
         len(names), len(groups))
-    return _Layout(np.array(factors), *(np.array([s in kind for s in names], dtype=bool)
-                                        for kind in (VELOCITY_STATES, RATE_STATES,
-                                                     POSITION_STATES)),
+    velocity, rate, position = (np.array([s in kind for s in names], dtype=bool)
+                                for kind in (VELOCITY_STATES, RATE_STATES, POSITION_STATES))
+    return _Layout(np.array(factors), velocity, rate, position,
                    np.array([g == "position" for g in group_of], dtype=bool), groups, members,
                    np.array([i for i, g in enumerate(groups) if g != "position"], dtype=int))
 
@@ -416,7 +416,7 @@ def _own_states(states: Sequence[str], mapping: np.ndarray) -> list[int]:
     """States that move no motion variable and are not positions (engine, actuators)."""
     if mapping.shape[1] != len(states):
         return []
-    moved = mapping.any(axis=0).tolist()
+    moved: list[bool] = np.any(mapping, axis=0).tolist()
     return [i for i, s in enumerate(states) if s not in POSITION_STATES and not moved[i]]
 
 
