@@ -460,15 +460,17 @@ def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     lam, vecs = np.linalg.eig(a)
     values = lam.tolist()
     scale = max(1.0, max(map(abs, values), default=0.0))
+    distance = np.abs(lam[None, :] - np.conj(lam)[:, None]).tolist()  # |lam_j - conj(lam_i)|
     keep, pair = [], []
-    unused = set(range(len(values)))
+    unused = [True] * len(values)
     for i in np.argsort(-np.abs(lam)).tolist():
-        if i not in unused:
+        if not unused[i]:
             continue
-        unused.discard(i)
-        j = _conjugate(values, unused, i) if abs(values[i].imag) > 1e-12 * scale else None
+        unused[i] = False
+        j = _conjugate(distance[i], unused, abs(values[i])) \
+            if abs(values[i].imag) > 1e-12 * scale else None
         if j is not None:
-            unused.discard(j)
+            unused[j] = False
         keep.append(i)
         pair.append(j is not None)
     idx = np.array(keep, dtype=int)
@@ -508,18 +510,14 @@ def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
     return float(np.linalg.norm(a @ vec - lam * vec) / np.linalg.norm(vec))
 
 
-def _conjugate(values: list[complex], unused: set[int], i: int) -> int | None:
-    """The unused root nearest to the conjugate of root ``i`` (the first of equals), if
-    near enough."""
-    target = values[i].conjugate()
+def _conjugate(distance: list[float], unused: list[bool], size: float) -> int | None:
+    """The unused root nearest to the conjugate of a root of magnitude ``size``
+    (``distance[j]``: from root j to that conjugate; the first of equals), if near enough."""
     best, dist = None, math.inf
-    for j in range(len(values)):
-        if j not in unused:
-            continue
-        d = abs(values[j] - target)
-        if d < dist:
+    for j, d in enumerate(distance):
+        if unused[j] and d < dist:
             best, dist = j, d
-    return best if dist < 1e-6 * max(1.0, abs(values[i])) else None
+    return best if dist < 1e-6 * max(1.0, size) else None
 
 
 def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.ndarray,
