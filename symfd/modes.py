@@ -533,13 +533,15 @@ def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.nda
     rows = np.arange(len(lam))
     k = np.argmax(size, axis=1)
     lead = size[rows, k]
-    seen = lead > 0  # else a neutral root of states outside the motion variables
-    safe = np.where(seen, lead, 1.0)
-    normalised = np.where(seen[:, None], images / np.where(seen, images[rows, k], 1.0)[:, None]
-                          * (1.0 / scales[rows, k])[:, None], 0.0)
-    relative = dimensionless / safe[:, None]  # largest component 1: no underflow in the norm
+    unseen = lead == 0  # a neutral root of states outside the motion variables: a zero row
+    pivot = images[rows, k]
+    pivot[unseen] = 1.0  # a zero row stays zero
+    normalised = images / pivot[:, None] * (1.0 / scales[rows, k])[:, None]
+    lead[unseen] = 1.0
+    relative = dimensionless / lead[:, None]  # largest component 1: no underflow in the norm
     norms = _norms(relative, 1)
-    vectors = np.where(seen[:, None], relative / np.where(seen, norms, 1.0)[:, None], 0.0)
+    norms[unseen] = 1.0
+    vectors = relative / norms[:, None]
     magnitude, phase = np.abs(normalised).tolist(), np.angle(normalised).tolist()
     top = np.max(mags, axis=1, initial=0.0)
     dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
