@@ -310,12 +310,14 @@ def inertia_tensor(
     return tensor + 0.0  # turns -0.0 entries into 0.0
 
 
-def inertia_problem(tensor: Any) -> str | None:
+def inertia_problem(tensor: Any, triangle: bool = True) -> str | None:
     """What is physically wrong with an inertia tensor, or ``None`` if nothing is.
 
-    Checks: a finite symmetric 3x3 matrix, positive definite, and principal
-    moments satisfying the triangle inequality (each <= the sum of the other two,
-    to a relative tolerance of 1e-9), which every real mass distribution does.
+    Checks: a finite symmetric 3x3 matrix, positive definite, and (if ``triangle``)
+    principal moments satisfying the triangle inequality (each <= the sum of the
+    other two, to a relative tolerance of 1e-9), which every real mass distribution
+    does. ``triangle=False`` waives only that last check (for data from other tools
+    that violate it; the equations of motion need only positive definiteness).
     """
     arr = np.asarray(tensor, dtype=float)
     if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
@@ -332,7 +334,7 @@ def inertia_problem(tensor: Any) -> str | None:
         )
     total = float(np.sum(principal))
     largest = float(principal[-1])
-    if largest > (total - largest) + _INERTIA_RTOL * total:
+    if triangle and largest > (total - largest) + _INERTIA_RTOL * total:
         return (
             f"expected principal moments with each <= the sum of the other two "
             f"(triangle inequality), got [{shown}] kg*m^2: {largest:.6g} > "
@@ -405,6 +407,11 @@ class Aircraft:
     handling_qualities : ``{"class": ..., "category": ...}`` of the file's
         ``[handling_qualities]`` section (MIL-F-8785C aircraft class and
         flight-phase category), empty if none
+    triangle_inequality : True (default): the principal moments of ``inertia`` must
+        obey the triangle inequality, as every real mass distribution does; False
+        waives that check explicitly (the tensor must still be positive definite),
+        for data from other tools that violate it (an imported JSBSim aircraft
+        records the violated inequality among its assumptions)
     """
 
     name: str
@@ -423,6 +430,7 @@ class Aircraft:
     handling_qualities: Mapping[str, str] = field(default_factory=dict)
     environment: Mapping[str, Any] = field(default_factory=dict)
     actuators: tuple[Any, ...] = ()
+    triangle_inequality: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "controls", tuple(self.controls))
@@ -451,7 +459,10 @@ class Aircraft:
     def _check_mass(self, inertia: np.ndarray) -> None:
         if not (math.isfinite(self.mass) and self.mass > 0):
             self._fail(f"mass: expected a positive mass [kg], got {self.mass!r}")
-        problem = inertia_problem(inertia)
+        if not isinstance(self.triangle_inequality, bool):
+            self._fail(f"triangle_inequality: expected True or False, got "
+                       f"{self.triangle_inequality!r}")
+        problem = inertia_problem(inertia, self.triangle_inequality)
         if problem is not None:
             self._fail(f"inertia: {problem}")
 

@@ -15,7 +15,8 @@ what was expected.
     ``mass*`` (mass), ``Ixx*``, ``Iyy*``, ``Izz*``, ``Ixz*``, ``Ixy``, ``Iyz``
     (inertia, about the c.m., body axes; products default to 0; the tensor is
     ``[[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]]`` and must be
-    positive definite with principal moments obeying the triangle inequality).
+    positive definite with principal moments obeying the triangle inequality, unless
+    ``triangle_inequality = false`` waives that last check explicitly).
 ``[geometry]``
     ``S*`` (area), ``b*``, ``cbar*`` (length), all positive; ``[geometry.extras]``:
     free-form numbers or quantities read by the aerodynamic model.
@@ -227,21 +228,25 @@ def _read_header(r: _Reader, data: Any) -> tuple[str, str]:
     return name, description
 
 
-def _read_mass(r: _Reader, data: Any) -> tuple[float, Any]:
+def _read_mass(r: _Reader, data: Any) -> tuple[float, Any, bool]:
     t = r.table(
-        data, "mass", required=("mass", "Ixx", "Iyy", "Izz", "Ixz"), optional=("Ixy", "Iyz")
+        data, "mass", required=("mass", "Ixx", "Iyy", "Izz", "Ixz"),
+        optional=("Ixy", "Iyz", "triangle_inequality"),
     )
     mass = r.quantity(t["mass"], "mass.mass", "mass", positive=True)
     moments = {
         k: r.quantity(t.get(k, "0 kg*m^2"), f"mass.{k}", "inertia")
         for k in ("Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz")
     }
+    triangle = t.get("triangle_inequality", True)
+    if not isinstance(triangle, bool):
+        r.fail("mass.triangle_inequality", f"expected true or false, got {triangle!r}")
     tensor = inertia_tensor(**moments)
-    problem = inertia_problem(tensor)
+    problem = inertia_problem(tensor, triangle)
     if problem is not None:
         given = ", ".join(f"{k} = {t[k]!r}" for k in moments if k in t)
         r.fail("mass.Ixx/Iyy/Izz/Ixz/Ixy/Iyz", f"inertia tensor from {given}: {problem}")
-    return mass, tensor
+    return mass, tensor, triangle
 
 
 def _read_geometry(r: _Reader, data: Any) -> Geometry:
@@ -675,7 +680,7 @@ def parse_aircraft(
                   "environment", "actuators"),
     )
     name, description = _read_header(r, data["aircraft"])
-    mass, inertia = _read_mass(r, data["mass"])
+    mass, inertia, triangle = _read_mass(r, data["mass"])
     geometry = _read_geometry(r, data["geometry"])
     controls = _read_controls(r, data["controls"])
     settings = _read_settings(r, data.get("settings", []))
@@ -705,6 +710,7 @@ def parse_aircraft(
         handling_qualities=handling,
         environment=read_environment(data.get("environment", {}), r.fail),
         actuators=read_actuators(data.get("actuators", []), r.fail, controls),
+        triangle_inequality=triangle,
     )
 
 

@@ -225,7 +225,8 @@ def assemble(aircraft: Any, earth: EarthModel, form: AttitudeForm | None = None,
                  aircraft=aircraft,
                  form=ModelForm(earth=earth.name, attitude=form, atmosphere=atmosphere,
                                 gravity=earth.gravity_model(), settings=settings),
-                 checks=_checks(states, parameters, form, air_fun, atmosphere))
+                 checks=_checks(states, parameters, form, air_fun, atmosphere,
+                                aircraft.triangle_inequality))
 
 
 def _form_symbols(form: AttitudeForm) -> dict[str, Any]:
@@ -289,11 +290,11 @@ def _rigid_body_rates(ctx: Context, ps: dict[str, Any], loads: BodyLoads,
 
 
 def _checks(states: VariableSet, parameters: VariableSet, form: AttitudeForm | None,
-            air_fun: ca.Function, atmosphere: Atmosphere
+            air_fun: ca.Function, atmosphere: Atmosphere, triangle: bool = True
             ) -> tuple[Callable[[np.ndarray, np.ndarray, np.ndarray], None], ...]:
     checks = [common.air_check(air_fun, atmosphere)]
     if form is not None:
-        checks.insert(0, common.mass_check(parameters))
+        checks.insert(0, common.mass_check(parameters, triangle))
     if isinstance(form, EulerForm):
         checks.append(common.euler_check(states.index("theta")))
     return tuple(checks)

@@ -93,8 +93,10 @@ def control_inputs(aircraft: Any) -> tuple[Variable, ...]:
     return tuple(out)
 
 
-def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
-    """A numeric check: positive mass and a physical inertia tensor."""
+def mass_check(parameters: VariableSet, triangle: bool = True
+               ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: positive mass and a physical inertia tensor (``triangle``: see
+    :func:`symfd.aircraft.inertia_problem`)."""
     idx = {n: parameters.index(n) for n in ("mass", "Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz")}
     accepted: set[bytes] = set()  # mass properties already found physical
 
@@ -107,7 +109,7 @@ def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.
             raise ModelError(f"parameter mass = {mass:g} kg: expected a positive mass")
         tensor = np.asarray(inertia_matrix(*(p[idx[n]] for n in
                                              ("Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz"))))
-        problem = inertia_problem(tensor)
+        problem = inertia_problem(tensor, triangle)
         if problem:
             raise ModelError(f"parameters Ixx..Iyz: {problem}")
         if len(accepted) < 64:

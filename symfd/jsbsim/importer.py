@@ -43,7 +43,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from symfd.aircraft import Aircraft, Control, Geometry, Setting
+from symfd.aircraft import Aircraft, Control, Geometry, Setting, inertia_problem
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
@@ -166,35 +166,85 @@ def _point_inertia(mass: float, r_body: np.ndarray) -> np.ndarray:
     return mass * (float(r_body @ r_body) * np.eye(3) - np.outer(r_body, r_body))
 
 
+def _inertia_matrix(node: Node) -> np.ndarray:
+    """The ``ixx ... iyz`` children of ``node`` as a body-axis tensor [kg m^2] (absent: 0),
+    as JSBSim's ``ReadInertiaMatrix``: the products are negated (``I = [[ixx, -ixy,
+    ixz], ...]``, the structural frame's y and z flipped) unless the element says
+    ``negated_crossproduct_inertia="false"``."""
+    j = {k: _quantity(node.find(k), "inertia", node.where, 0.0)
+         for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+    sign = 1.0 if node.attrib.get("negated_crossproduct_inertia", "true") != "false" else -1.0
+    return np.array([[j["ixx"], -sign * j["ixy"], sign * j["ixz"]],
+                     [-sign * j["ixy"], j["iyy"], -sign * j["iyz"]],
+                     [sign * j["ixz"], -sign * j["iyz"], j["izz"]]])
+
+
+_SHAPES = {"tube": (1.0, 6.0), "cylinder": (0.5, 3.0), "sphere": (2 / 3, None),
+           "ball": (0.4, None)}
+"""``<form shape>`` -> (k, c): I_xx = k m r^2 and, for a body of revolution about x of
+length L, I_yy = I_zz = m (c r^2 + L^2) / 12 (thin tube, solid cylinder); spheres (thin
+shell) and balls (solid) have k m r^2 about every axis (``FGMassBalance::PointMass``)."""
+
+
+def _own_inertia(pm: Node, mass: float) -> np.ndarray:
+    """A point mass's inertia about its own c.g. [kg m^2]: its ``<form>`` shape, else its
+    own ``ixx ... iyz`` (0 if none), as ``FGMassBalance::AddPointMass``."""
+    form = pm.find("form")
+    if form is None:
+        return _inertia_matrix(pm)
+    shape = form.attrib.get("shape", "")
+    if shape not in _SHAPES:
+        raise AircraftError(f"{form.where}: <form shape={shape!r}>: expected one of "
+                            f"{list(_SHAPES)}")
+    k, c = _SHAPES[shape]
+    radius = _quantity(form.find("radius"), "length", form.where, 0.0)
+    length = _quantity(form.find("length"), "length", form.where, 0.0)
+    axial = k * mass * radius**2
+    across = axial if c is None else mass * (c * radius**2 + length**2) / 12.0
+    return np.diag([axial, across, across])
+
+
+def _base_cg(mb: Node, empty: float) -> np.ndarray:
+    """The empty c.g. (``<location name="CG">``, else the first ``<location>``); the
+    origin when the empty weight is 0 (JSBSim's default, nothing to locate)."""
+    locations = mb.findall("location")
+    named = [loc for loc in locations if loc.attrib.get("name") == "CG"]
+    if not (named or locations) and empty == 0.0:
+        return np.zeros(3)
+    return _location((named or locations or [None])[0], mb.where)
+
+
 def mass_balance(root: Node, propulsion: Node | None) -> tuple[float, np.ndarray, np.ndarray]:
-    """``(mass [kg], c.g. in the structural frame [m], inertia about the c.g. [kg m^2])``."""
+    """``(mass [kg], c.g. in the structural frame [m], inertia about the c.g. [kg m^2])``.
+
+    As ``FGMassBalance``: the empty inertia (:func:`_inertia_matrix`), plus the
+    parallel-axis terms of the empty mass (``emptywt``, default 0), of every point mass
+    and of every tank content about the total c.g., plus each point mass's own inertia
+    (:func:`_own_inertia`) and each tank content's.
+    """
     mb = root.find("mass_balance")
     if mb is None:
         raise AircraftError(f"{root.where}: missing <mass_balance>; expected one")
-    where = mb.where
-    j = {k: _quantity(mb.find(k), "inertia", where, 0.0)
-         for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
-    sign = 1.0 if mb.attrib.get("negated_crossproduct_inertia", "true") != "false" else -1.0
-    base = np.array([[j["ixx"], -sign * j["ixy"], sign * j["ixz"]],
-                     [-sign * j["ixy"], j["iyy"], -sign * j["iyz"]],
-                     [sign * j["ixz"], -sign * j["iyz"], j["izz"]]])
-    empty = _quantity(mb.find("emptywt"), "mass", where)
-    items = [(empty, _location(mb.find("location"), where))]
+    base = _inertia_matrix(mb)
+    empty = _quantity(mb.find("emptywt"), "mass", mb.where, 0.0)
+    items = [(empty, _base_cg(mb, empty))]
+    own = np.zeros((3, 3))
     for pm in mb.findall("pointmass"):
-        if pm.find("form") is not None:
-            raise UnsupportedConstructError("<pointmass> with <form> (own inertia)", pm.where)
-        items.append((_quantity(pm.find("weight"), "mass", pm.where), _location(
-            pm.find("location"), pm.where)))
-    own = 0.0
+        weight = _quantity(pm.find("weight"), "mass", pm.where)
+        items.append((weight, _location(pm.find("location"), pm.where)))
+        own = own + _own_inertia(pm, weight)
     for tank in (propulsion.findall("tank") if propulsion is not None else []):
         contents, where, own_tank = _tank(tank)
         if contents > 0:
             items.append((contents, where))
-            own += own_tank
+            own = own + own_tank * np.eye(3)
     mass = sum(m for m, _ in items)
+    if not mass > 0:
+        raise AircraftError(f"{mb.where}: <mass_balance>: expected a positive total of "
+                            f"empty weight, point masses and tank contents, got {mass!r} kg")
     cg = sum(m * r for m, r in items) / mass
     inertia = base + sum(_point_inertia(m, _to_body(r - cg)) for m, r in items)
-    return mass, cg, inertia + own * np.eye(3)
+    return mass, cg, inertia + own
 
 
 def _tank(tank: Node) -> tuple[float, np.ndarray, float]:
@@ -249,6 +299,43 @@ def _declared_constants(root: Node) -> dict[str, float]:
                 raise AircraftError(f"{node.where}: <property value=...>: expected a number, "
                                     f"got {node.attrib['value']!r}") from None
     return out
+
+
+_SECTIONS = ("metrics", "mass_balance", "propulsion", "aerodynamics")
+"""Sections that may be in a file of their own (``<metrics file="Metrics.xml"/>``)."""
+
+
+def _include_sections(root: Node, folders: list[Path]) -> None:
+    """Replace each section with a ``file`` attribute by that file's document, as
+    ``FGModelLoader::Open`` does."""
+    for k, child in enumerate(root.children):
+        if child.tag in _SECTIONS and "file" in child.attrib:
+            doc = parse_xml(resolve_include(child.attrib["file"], folders, ".xml", child.where))
+            if doc.tag != child.tag:
+                raise AircraftError(f"{doc.where}: expected a <{child.tag}> document (included "
+                                    f"at {child.where}), got <{doc.tag}>")
+            root.children[k] = doc
+
+
+def _inertia_assumption(inertia: np.ndarray) -> str | None:
+    """The recorded assumption of a positive definite inertia violating the triangle
+    inequality (JSBSim uses any such tensor as given), or None if it obeys it.
+
+    Raises
+    ------
+    AircraftError
+        The tensor is not positive definite (no equations of motion).
+    """
+    if inertia_problem(inertia) is None:
+        return None
+    problem = inertia_problem(inertia, triangle=False)
+    if problem is not None:
+        raise AircraftError(f"<mass_balance>: inertia: {problem}")
+    low, mid, high = np.linalg.eigvalsh(inertia)
+    return (f"inertia used as JSBSim does, although its principal moments [{low:.6g}, "
+            f"{mid:.6g}, {high:.6g}] kg m^2 violate the triangle inequality ({high:.6g} > "
+            f"{low:.6g} + {mid:.6g}, no real mass distribution has them); it is positive "
+            "definite, so the equations of motion are well posed")
 
 
 def _aero_section(root: Node, folders: list[Path]) -> Node:
@@ -463,8 +550,12 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
         "reference point height neglected)",
         "body rates relative to the air = to the Earth = to inertial space (no wind)",
     ]
+    _include_sections(root, folders)
     geometry, metric_props, rp = _metrics(root)
     mass, cg, inertia = mass_balance(root, root.find("propulsion"))
+    triangle = _inertia_assumption(inertia)
+    if triangle is not None:
+        assumptions.append(triangle)
     aero = _aero_section(root, folders)
     definitions = {f.attrib["name"]: f for f in aero.findall("function") if "name" in f.attrib}
     declared = _declared_constants(root)
@@ -501,6 +592,6 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
     aircraft = Aircraft(name=name, mass=mass, inertia=inertia, geometry=geometry,
                         controls=controls, settings=settings, aero=model, propulsion=propulsion,
                         source=str(path), description=f"imported from JSBSim {path.name}",
-                        reference_condition=reference)
+                        reference_condition=reference, triangle_inequality=triangle is None)
     return JSBSimImport(aircraft, tuple(assumptions), path)
 

@@ -96,7 +96,8 @@ def _mass(a: Aircraft) -> dict[str, Any]:
     i = a.inertia
     return {"mass": _q(a.mass, "kg"), "Ixx": _q(i[0, 0], "kg*m^2"), "Iyy": _q(i[1, 1], "kg*m^2"),
             "Izz": _q(i[2, 2], "kg*m^2"), "Ixz": _q(-i[0, 2], "kg*m^2"),
-            "Ixy": _q(-i[0, 1], "kg*m^2"), "Iyz": _q(-i[1, 2], "kg*m^2")}
+            "Ixy": _q(-i[0, 1], "kg*m^2"), "Iyz": _q(-i[1, 2], "kg*m^2"),
+            **({} if a.triangle_inequality else {"triangle_inequality": False})}
 
 
 def _aero(model: JSBSimAero, assumptions: Sequence[str]) -> dict[str, Any]:
