@@ -338,6 +338,37 @@ def _inertia_assumption(inertia: np.ndarray) -> str | None:
             "definite, so the equations of motion are well posed")
 
 
+def _definitions(aero: Node) -> dict[str, Node]:
+    """Property -> the ``<function name=...>`` defining it: the aerodynamics' own functions
+    and those of its axes (an axis function's value is a property other functions may
+    read, as in JSBSim, where the force axes run before the moment axes)."""
+    out = {f.attrib["name"]: f for f in aero.findall("function") if "name" in f.attrib}
+    for axis in aero.findall("axis"):
+        for f in axis.findall("function"):
+            if "name" in f.attrib:
+                out.setdefault(f.attrib["name"], f)
+    return out
+
+
+def _refuse_buoyancy(root: Node) -> None:
+    """Gas cells (``<buoyant_forces>``) are not modelled: refused, naming the construct."""
+    section = root.find("buoyant_forces")
+    if section is not None and section.findall("gas_cell"):
+        raise UnsupportedConstructError("<buoyant_forces> with <gas_cell> (buoyancy)",
+                                        section.where)
+
+
+def _external_assumptions(root: Node) -> list[str]:
+    """The ``<external_reactions>`` forces, not imported: their magnitude is 0 unless a
+    script or an operator sets it (or, for a force with a ``<function>``, that function's
+    inputs), recorded by name."""
+    section = root.find("external_reactions")
+    forces = section.findall("force") if section is not None else []
+    return [f"external force {f.attrib.get('name', '?')!r} ({f.where}) not imported: its "
+            "magnitude taken as 0" + (" (it has a <function>)" if f.find("function") is not None else "")
+            for f in forces]
+
+
 def _aero_section(root: Node, folders: list[Path]) -> Node:
     aero = root.find("aerodynamics")
     if aero is None:
@@ -551,13 +582,15 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
         "body rates relative to the air = to the Earth = to inertial space (no wind)",
     ]
     _include_sections(root, folders)
+    _refuse_buoyancy(root)
+    assumptions.extend(_external_assumptions(root))
     geometry, metric_props, rp = _metrics(root)
     mass, cg, inertia = mass_balance(root, root.find("propulsion"))
     triangle = _inertia_assumption(inertia)
     if triangle is not None:
         assumptions.append(triangle)
     aero = _aero_section(root, folders)
-    definitions = {f.attrib["name"]: f for f in aero.findall("function") if "name" in f.attrib}
+    definitions = _definitions(aero)
     declared = _declared_constants(root)
     constants = {**declared, **metric_props}
     referenced = _referenced(aero, definitions)
