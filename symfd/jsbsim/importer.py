@@ -36,6 +36,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -76,6 +77,10 @@ _DEFAULT_UNITS = {"mass": "LBS", "length": "FT", "area": "FT2", "inertia": "SLUG
 _SETTING_PROPERTIES = {"aero/stall-hyst-norm": "stall_hyst_norm",
                        "gear/gear-pos-norm": "gear_pos_norm"}
 """Properties with memory or configuration meaning, imported as settings (default 0)."""
+
+_THROTTLE_POSITION = re.compile(r"fcs/throttle-pos-norm(\[\d+\])?")
+"""The engines' throttle positions: with imported engines, the aerodynamics read the same
+``throttle`` control the engines do (e.g. propeller drag against throttle)."""
 
 _DEFAULT_LIMITS = {"rad": (-math.radians(30.0), math.radians(30.0)), "-": (-1.0, 1.0)}
 
@@ -598,7 +603,11 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                        for p in sorted({p for p, _ in referenced}) if p in declared
                        and not p.startswith("fcs/"))
     fcs = sorted({p for p, _ in referenced if p.startswith("fcs/")})
-    controls, control_props = _controls(root, fcs, assumptions)
+    propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    throttles = [p for p in fcs if propulsion is not None and _THROTTLE_POSITION.fullmatch(p)]
+    controls, control_props = _controls(root, [p for p in fcs if p not in throttles],
+                                        assumptions)
+    control_props.update({p: (THROTTLE, 1.0, False) for p in throttles})
     settings, setting_props = [], {}
     for prop, _ in referenced:
         if prop in _SETTING_PROPERTIES:
@@ -608,7 +617,6 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                                + (" (stall hysteresis memory not modelled)"
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
-    propulsion = _propulsion(root, folders, rp, geometry, assumptions)
     reference = _reference_condition(mass, geometry)
     assumptions.append(f"reference condition (report, generated C): {REFERENCE_ALTITUDE:g} m "
                        f"and {reference['airspeed']:.6g} m/s, the speed of C_L = "
