@@ -370,7 +370,8 @@ def _external_assumptions(root: Node) -> list[str]:
     section = root.find("external_reactions")
     forces = section.findall("force") if section is not None else []
     return [f"external force {f.attrib.get('name', '?')!r} ({f.where}) not imported: its "
-            "magnitude taken as 0" + (" (it has a <function>)" if f.find("function") is not None else "")
+            "magnitude taken as 0"
+            + (" (it has a <function>)" if f.find("function") is not None else "")
             for f in forces]
 
 

@@ -1,0 +1,280 @@
+"""Coverage of the shipped JSBSim aircraft: the mass-balance, file and aerodynamics
+constructs that kept some of them from importing, each checked against JSBSim itself or
+a closed form.
+
+JSBSim loads only stripped copies (``_sandbox``: no sockets, no outputs) or the small
+aircraft written here, which have neither.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from test_jsbsim_import import _sandbox
+
+from symfd.aircraft import Aircraft, load_aircraft
+from symfd.aircraft.aero import AeroInput
+from symfd.errors import AircraftError
+from symfd.jsbsim import UnsupportedConstructError, import_jsbsim
+from symfd.jsbsim.aero import FT, SLUG
+
+jsbsim = pytest.importorskip("jsbsim")
+
+_IN = 0.0254
+
+
+def _jsbsim_inertia(fdm) -> tuple[float, np.ndarray]:
+    """JSBSim's mass [kg] and inertia tensor about the c.g. [kg m^2] (``inertia/*``;
+    ixy and iyz are the negated tensor entries, ixz the entry itself)."""
+    fdm.run_ic()
+    g = fdm.get_property_value
+    ixy, ixz, iyz = (g(f"inertia/i{k}-slugs_ft2") for k in ("xy", "xz", "yz"))
+    ref = np.array([[g("inertia/ixx-slugs_ft2"), -ixy, ixz],
+                    [-ixy, g("inertia/iyy-slugs_ft2"), -iyz],
+                    [ixz, -iyz, g("inertia/izz-slugs_ft2")]]) * SLUG * FT**2
+    return g("inertia/mass-slugs") * SLUG, ref
+
+
+def _load(tmp, name: str):
+    fdm = jsbsim.FGFDMExec(str(tmp), None)
+    fdm.set_debug_level(0)
+    assert fdm.load_model(name)
+    return fdm
+
+
+_SHAPES = """<?xml version="1.0"?>
+<fdm_config name="shapes" version="2.0">
+ <metrics>
+  <wingarea unit="FT2">100</wingarea><wingspan unit="FT">20</wingspan><chord unit="FT">5</chord>
+  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+ </metrics>
+ <mass_balance>
+  <ixx unit="SLUG*FT2">300</ixx><iyy unit="SLUG*FT2">900</iyy><izz unit="SLUG*FT2">1100</izz>
+  <ixz unit="SLUG*FT2">20</ixz>
+  <emptywt unit="LBS">2000</emptywt>
+  <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+  <pointmass name="tube"><form shape="tube"><radius unit="FT">2</radius>
+   <length unit="FT">10</length></form><weight unit="LBS">300</weight>
+   <location unit="IN"><x>60</x><y>-30</y><z>5</z></location></pointmass>
+  <pointmass name="cylinder"><form shape="cylinder"><radius unit="IN">9</radius>
+   <length unit="M">2</length></form><weight unit="KG">90</weight>
+   <location unit="IN"><x>140</x><y>40</y><z>-10</z></location></pointmass>
+  <pointmass name="sphere"><form shape="sphere"><radius unit="FT">1.5</radius></form>
+   <weight unit="LBS">120</weight>
+   <location unit="IN"><x>90</x><y>0</y><z>20</z></location></pointmass>
+  <pointmass name="ball"><form shape="ball"><radius unit="FT">1</radius></form>
+   <weight unit="LBS">200</weight>
+   <location unit="IN"><x>120</x><y>10</y><z>0</z></location></pointmass>
+  <pointmass name="own" negated_crossproduct_inertia="false">
+   <ixx unit="SLUG*FT2">15</ixx><iyy unit="SLUG*FT2">25</iyy><izz unit="SLUG*FT2">30</izz>
+   <ixy unit="SLUG*FT2">2</ixy><ixz unit="SLUG*FT2">-3</ixz><iyz unit="SLUG*FT2">1</iyz>
+   <weight unit="LBS">80</weight>
+   <location unit="IN"><x>110</x><y>-5</y><z>8</z></location></pointmass>
+ </mass_balance>
+ <ground_reactions/>
+ <aerodynamics>
+  <axis name="LIFT"><function name="aero/lift"><product><property>aero/qbar-area</property>
+   <property>aero/alpha-rad</property><value>5</value></product></function></axis>
+  <axis name="PITCH"><function name="aero/m"><product><property>aero/qbar-area</property>
+   <property>metrics/cbarw-ft</property><property>fcs/elevator-pos-rad</property>
+   <value>-1</value></product></function></axis>
+ </aerodynamics>
+</fdm_config>
+"""
+
+
+def _write(tmp, name: str, text: str):
+    folder = tmp / "aircraft" / name
+    folder.mkdir(parents=True)
+    (folder / f"{name}.xml").write_text(text)
+    return folder / f"{name}.xml"
+
+
+def test_point_mass_shapes_and_own_inertia_equal_jsbsim(tmp_path):
+    """Point masses with a <form> (tube, cylinder, sphere, ball) or their own ixx..iyz
+    (negated_crossproduct_inertia="false") add their own inertia: mass and tensor equal
+    JSBSim's inertia/* (to its lb->slug constant, 1e-7)."""
+    xml = _write(tmp_path, "shapes", _SHAPES)
+    mass, ref = _jsbsim_inertia(_load(tmp_path, "shapes"))
+    aircraft = load_aircraft(xml)
+    assert aircraft.mass == pytest.approx(mass, rel=1e-7)
+    np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
+
+
+def test_camel_point_mass_balls_equal_jsbsim(tmp_path):
+    """The Camel's pilot and fuel are <form shape="ball"> point masses: its mass balance
+    equals JSBSim's (its propeller torque still keeps the whole import unsupported)."""
+    from symfd.jsbsim.importer import mass_balance
+    from symfd.jsbsim.xmlsafe import parse_xml
+
+    xml = _sandbox("Camel", tmp_path)
+    mass, ref = _jsbsim_inertia(_load(tmp_path, "Camel"))
+    root = parse_xml(xml)
+    m, _, inertia = mass_balance(root, root.find("propulsion"))
+    assert m == pytest.approx(mass, rel=1e-7)
+    np.testing.assert_allclose(inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
+
+
+def test_unknown_point_mass_shape_refused(tmp_path):
+    xml = _write(tmp_path, "cone", _SHAPES.replace('shape="ball"', 'shape="cone"'))
+    with pytest.raises(AircraftError, match=r"cone\.xml:\d+: <form shape='cone'>: "
+                                            r"expected one of \['tube'"):
+        load_aircraft(xml)
+
+
+@pytest.mark.parametrize("name", ["787-8", "c310", "global5000"])
+def test_triangle_violating_inertia_imported_as_jsbsim_uses_it(tmp_path, name):
+    """Inertias violating the triangle inequality (positive definite) import with the
+    violated inequality recorded, equal to JSBSim's own tensor, and the flag on the
+    Aircraft that waives the check explicitly."""
+    xml = _sandbox(name, tmp_path)
+    mass, ref = _jsbsim_inertia(_load(tmp_path, name))
+    imported = import_jsbsim(xml)
+    aircraft = imported.aircraft
+    assert aircraft.triangle_inequality is False
+    np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
+    low, mid, high = np.linalg.eigvalsh(ref)
+    assert high > low + mid and low > 0
+    note = [a for a in imported.assumptions if "triangle inequality" in a]
+    assert len(note) == 1 and f"{high:.6g} > {low:.6g} + {mid:.6g}" in note[0]
+
+
+def test_triangle_flag_is_explicit_and_positive_definiteness_still_required():
+    """Aircraft refuses a triangle-violating tensor by default, accepts it only with
+    triangle_inequality=False, and refuses a non-positive-definite one either way."""
+    base = load_aircraft("linear_example")
+    bad = np.diag([1000.0, 1200.0, 3000.0])                 # 3000 > 1000 + 1200
+    with pytest.raises(AircraftError, match="triangle inequality"):
+        Aircraft(**{**base.__dict__, "inertia": bad})
+    accepted = Aircraft(**{**base.__dict__, "inertia": bad, "triangle_inequality": False})
+    np.testing.assert_array_equal(accepted.inertia, bad)
+    indefinite = np.array([[1000.0, 0, 1500.0], [0, 1200.0, 0], [1500.0, 0, 2000.0]])
+    with pytest.raises(AircraftError, match="expected a positive definite tensor"):
+        Aircraft(**{**base.__dict__, "inertia": indefinite, "triangle_inequality": False})
+    with pytest.raises(AircraftError, match=r"triangle_inequality: expected True or False"):
+        Aircraft(**{**base.__dict__, "triangle_inequality": "no"})
+
+
+def test_non_positive_definite_jsbsim_inertia_refused(tmp_path):
+    """A product of inertia too large for the moments (no mass distribution, no EOM) is
+    still refused, naming the principal moments."""
+    xml = _write(tmp_path, "shapes", _SHAPES.replace(
+        '<ixz unit="SLUG*FT2">20</ixz>', '<ixz unit="SLUG*FT2">1500</ixz>'))
+    with pytest.raises(AircraftError, match="positive definite tensor, got principal"):
+        load_aircraft(xml)
+
+
+def test_triangle_flag_survives_the_toml_round_trip(tmp_path, capsys):
+    """`symfd import-jsbsim jsbsim:c310 --out` prints the inertia assumption and writes
+    ``triangle_inequality = false``; the file loads with the same tensor and flag."""
+    from symfd.cli import main
+
+    out = tmp_path / "c310.toml"
+    assert main(["import-jsbsim", "jsbsim:c310", "--out", str(out)]) == 0
+    assert "violate the triangle inequality" in capsys.readouterr().out
+    written, direct = load_aircraft(out), load_aircraft("jsbsim:c310")
+    assert written.triangle_inequality is False
+    np.testing.assert_array_equal(written.inertia, direct.inertia)
+    text = out.read_text().replace('"triangle_inequality" = false', '"triangle_inequality" = 1')
+    out.write_text(text)
+    with pytest.raises(AircraftError, match=r"mass\.triangle_inequality'?: expected true or "
+                                            r"false, got 1"):
+        load_aircraft(out)
+
+
+def test_section_files_as_jsbsim_loads_them(tmp_path):
+    """The F450 keeps <metrics> and <mass_balance> in files of their own
+    (``<metrics file="Metrics.xml"/>``): area, span, mass and inertia equal JSBSim's. Its
+    inertia is in KG*M2, which JSBSim converts with its own 1.35594 kg m^2 per slug ft^2
+    (exact: 1.3558179...), so JSBSim's figure is converted back with that constant."""
+    xml = _sandbox("F450", tmp_path)
+    fdm = _load(tmp_path, "F450")
+    mass, ref = _jsbsim_inertia(fdm)
+    aircraft = import_jsbsim(xml).aircraft
+    g = fdm.get_property_value
+    area = aircraft.geometry.S
+    assert area == pytest.approx(g("metrics/Sw-sqft") * FT**2, rel=1e-7)
+    assert aircraft.geometry.b == pytest.approx(g("metrics/bw-ft") * FT, rel=1e-7)
+    assert aircraft.mass == pytest.approx(mass, rel=1e-7)
+    ref = ref / (SLUG * FT**2) * 1.35594
+    np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-9, atol=1e-9 * ref.max())
+
+
+_AXIS_READS = """<?xml version="1.0"?>
+<fdm_config name="flaps" version="2.0">
+ <metrics>
+  <wingarea unit="FT2">200</wingarea><wingspan unit="FT">40</wingspan><chord unit="FT">5</chord>
+  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+ </metrics>
+ <mass_balance>
+  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
+  <emptywt unit="LBS">3000</emptywt>
+  <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+ </mass_balance>
+ <aerodynamics>
+  <axis name="LIFT">
+   <function name="aero/coefficient/CLalpha"><product><property>aero/qbar-area</property>
+    <property>aero/alpha-rad</property><value>5</value></product></function>
+   <function name="aero/coefficient/CLflapR"><product><property>aero/qbar-area</property>
+    <property>fcs/right-flap-pos-rad</property><value>0.8</value></product></function>
+   <function name="aero/coefficient/CLflapL"><product><property>aero/qbar-area</property>
+    <property>fcs/left-flap-pos-rad</property><value>0.8</value></product></function>
+  </axis>
+  <axis name="ROLL">
+   <function name="aero/coefficient/Clflaps"><product><value>12</value><difference>
+    <property>aero/coefficient/CLflapR</property><property>aero/coefficient/CLflapL</property>
+   </difference></product></function>
+  </axis>
+ </aerodynamics>
+</fdm_config>
+"""
+
+
+def test_moment_reads_a_named_force_axis_function(tmp_path):
+    """A ROLL function reading two LIFT axis functions by name (the Short S.23's
+    asymmetric flaps): L = 12 * 0.8 qS (dR - dL), in JSBSim the force axes run first."""
+    xml = _write(tmp_path, "flaps", _AXIS_READS)
+    aircraft = load_aircraft(xml)
+    qbar, d_r, d_l = 3000.0, 0.2, 0.05
+    inp = aircraft.complete_input(AeroInput(
+        airspeed=70.0, alpha=0.0, beta=0.0, p=0.0, q=0.0, r=0.0, mach=0.2, density=1.2,
+        speed_of_sound=340.0, qbar=qbar, altitude=500.0, cg=aircraft.aero.cg,
+        controls={"right_flap_pos_rad": d_r, "left_flap_pos_rad": d_l}))
+    qs = qbar * 200 * FT**2
+    lift = qs * 0.8 * (d_r + d_l)
+    np.testing.assert_allclose(np.ravel(aircraft.evaluate(inp).moment),
+                               [12 * 0.8 * qs * (d_r - d_l) * FT, 0.0, 0.0], rtol=1e-12,
+                               atol=1e-12 * lift)
+
+
+def test_aero_throttle_is_the_engines_throttle():
+    """The OV10's propeller drag reads fcs/throttle-pos-norm, the turbines' throttle: one
+    control; its drag at throttle 0 exceeds that at throttle 1 by the file's
+    0.07 qbar S (table 0.07 at 0, 0 from 0.05)."""
+    aircraft = load_aircraft("jsbsim:OV10")
+    assert "throttle_pos_norm" not in aircraft.control_names
+    alpha, qbar = 0.05, 4000.0
+    drags = []
+    for throttle in (0.0, 1.0):
+        inp = aircraft.complete_input(AeroInput(
+            airspeed=80.0, alpha=alpha, beta=0.0, p=0.0, q=0.0, r=0.0, mach=0.24,
+            density=1.1, speed_of_sound=336.0, qbar=qbar, altitude=1000.0,
+            cg=aircraft.aero.cg,
+            controls={**dict.fromkeys(aircraft.control_names, 0.0), "throttle": throttle}))
+        force = np.ravel(aircraft.aero.evaluate(inp).force)
+        drags.append(-(force[0] * math.cos(alpha) + force[2] * math.sin(alpha)))
+    qs = qbar * aircraft.geometry.S
+    assert drags[0] - drags[1] == pytest.approx(0.07 * qs, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["Submarine_Scout", "weather-balloon"])
+def test_gas_cells_refused_by_name(name):
+    """Buoyancy is not modelled: an aircraft with gas cells is refused naming
+    <buoyant_forces> and file:line (never imported without its lift)."""
+    with pytest.raises(UnsupportedConstructError) as info:
+        import_jsbsim(f"jsbsim:{name}")
+    assert info.value.construct.startswith("<buoyant_forces>")
+    assert re.search(rf"{name}\.xml:\d+$", info.value.where)
