@@ -259,10 +259,11 @@ def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):
     assert main(["import-jsbsim", "jsbsim:c172x"]) == 0
     out = capsys.readouterr().out
     assert "alphadot" in out and "stall_hyst_norm" in out and "elevator_pos_rad" in out
-    assert main(["import-jsbsim", "jsbsim:Camel"]) == 2
+    assert main(["import-jsbsim", "jsbsim:weather-balloon"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert re.search(r"Camel\.xml:\d+: unsupported JSBSim construct <pointmass>", err)
+    assert re.search(r"weather-balloon\.xml:\d+: unsupported JSBSim construct "
+                     r"<buoyant_forces>", err)
 
 
 @pytest.fixture(scope="module", params=["737", "A320"])

@@ -539,7 +539,7 @@ class Aircraft:
     def _control_sensitivities(self) -> tuple[np.ndarray, np.ndarray]:
         """``d thrust / du`` [N per unit] and ``I^-1 dM/du`` [rad/s^2 per unit], 3 x n.
 
-        At zero angle of attack, sideslip and rates, zero controls (clipped into
+        At zero angle of attack, sideslip, rates and attitude, zero controls (clipped into
         their limits), sea-level standard air and the reference airspeed
         (:data:`_INFERENCE_AIRSPEED` if the aircraft has none).
         """
@@ -550,6 +550,7 @@ class Aircraft:
             mach=speed / _SEA_LEVEL_SOUND_SPEED, density=_SEA_LEVEL_DENSITY,
             speed_of_sound=_SEA_LEVEL_SOUND_SPEED, qbar=0.5 * _SEA_LEVEL_DENSITY * speed**2,
             altitude=0.0, controls={n: u[i] for i, n in enumerate(self.control_names)},
+            attitude=(0.0, 0.0, 0.0),
         )
         out = self.evaluate(inp)
         moment = ca.SX(_as_vec3(_add3(out.moment, out.thrust_moment)))

@@ -52,6 +52,10 @@ class AeroInput:
     cg : c.g. position relative to the moment reference point of the aerodynamic
         data, body axes [m] (models whose data are about the c.g. ignore it)
     states : the aircraft's own states (engine, actuators) by name, in their units
+    attitude : ``(phi, theta, psi)``, the 3-2-1 Euler angles of the body relative to the
+        local NED frame [rad] (every 6-DOF model form gives them), or None where no
+        attitude is known (point-mass models); few models read it (water contact,
+        empirical roll terms of imported data)
     """
 
     airspeed: Scalar
@@ -69,6 +73,7 @@ class AeroInput:
     settings: Mapping[str, Any] = field(default_factory=dict)
     cg: Any = (0.0, 0.0, 0.0)
     states: Mapping[str, Scalar] = field(default_factory=dict)
+    attitude: tuple[Scalar, Scalar, Scalar] | None = None
 
 
 @dataclass(frozen=True)

@@ -205,7 +205,8 @@ def assemble(aircraft: Any, earth: EarthModel, form: AttitudeForm | None = None,
     ctx = _context(xs, us, ps, atmosphere, form)
     air = earth.air_state(ctx)
     signals = Signals({v.name: xs[v.name] for v in extension.states}, us, ps, air)
-    loads = _loads(aircraft, air, ctx.omega, us, settings, extension, signals)
+    attitude = tuple(form.euler(ctx.x_att)) if form is not None else None
+    loads = _loads(aircraft, air, ctx.omega, us, settings, extension, signals, attitude)
     physics = earth.dynamics(ctx, air, loads)
 
     xdot = ca.vertcat(physics.rates, *_rigid_body_rates(ctx, ps, loads, physics),
@@ -256,7 +257,8 @@ def _context(xs: dict[str, Any], us: dict[str, Any], ps: dict[str, Any],
 
 
 def _loads(aircraft: Any, air: AirState, omega: Any, inputs: Mapping[str, Any],
-           settings: dict[str, float], extension: Extension, signals: Signals) -> BodyLoads:
+           settings: dict[str, float], extension: Extension, signals: Signals,
+           attitude: tuple[Any, Any, Any] | None) -> BodyLoads:
     controls = {n: inputs[n] for n in aircraft.control_names}
     if extension.controls is not None:
         replaced = dict(extension.controls(signals))
@@ -266,7 +268,7 @@ def _loads(aircraft: Any, air: AirState, omega: Any, inputs: Mapping[str, Any],
                              f"names among {', '.join(controls)}")
         controls.update(replaced)
     loads = body_loads(aircraft, air, omega, controls, settings,
-                       common.cg_of(signals.parameters, aircraft), signals.states)
+                       common.cg_of(signals.parameters, aircraft), signals.states, attitude)
     return extension.loads(loads, signals) if extension.loads is not None else loads
 
 

@@ -86,18 +86,21 @@ class BodyLoads:
 
 def body_loads(aircraft: Any, air: AirState, omega: Any, controls: Mapping[str, Any],
                settings: Mapping[str, float], cg: Any = (0.0, 0.0, 0.0),
-               states: Mapping[str, Any] | None = None) -> BodyLoads:
+               states: Mapping[str, Any] | None = None,
+               attitude: tuple[Any, Any, Any] | None = None) -> BodyLoads:
     """Evaluate the aircraft's aerodynamic and propulsion models at one instant.
 
     ``omega`` = [p, q, r] body rates relative to inertial space [rad/s];
     ``controls`` name -> input symbol; ``settings`` the configuration; ``cg`` the
     c.g. position from the aerodynamic moment reference point, body axes [m];
-    ``states`` the aircraft's own states (engine, actuators) by name.
+    ``states`` the aircraft's own states (engine, actuators) by name; ``attitude`` the
+    Euler angles relative to the local NED frame (:attr:`AeroInput.attitude`).
     """
     inp = AeroInput(airspeed=air.airspeed, alpha=air.alpha, beta=air.beta, p=omega[0],
                     q=omega[1], r=omega[2], mach=air.mach, density=air.density,
                     speed_of_sound=air.speed_of_sound, qbar=air.qbar, altitude=air.altitude,
-                    controls=controls, settings=settings, cg=cg, states=states or {})
+                    controls=controls, settings=settings, cg=cg, states=states or {},
+                    attitude=attitude)
     out = aircraft.evaluate(inp)
     aero = force_to_body(out.force, out.force_frame, air.alpha, air.beta)
     thrust = _vec(out.thrust)

@@ -71,7 +71,10 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     inertial space (no wind, non-rotating Earth); ``aero/alphadot-rad_sec`` and
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
-    reference point's height above the c.g. neglected).
+    reference point's height above the c.g. neglected). The roll and pitch angles
+    (``attitude/phi-rad``, ``attitude/roll-rad``, ...) are those of ``inp.attitude``,
+    when the model form gives one; the heading is not offered (JSBSim's lies in
+    [0, 2 pi), symfd's in (-pi, pi]).
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -95,6 +98,11 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
         "atmosphere/a-fps": inp.speed_of_sound / FT,
         "velocities/vt-kts": inp.airspeed / KT,
     }
+    if inp.attitude is not None:
+        for name, angle in zip(("phi", "theta"), inp.attitude[:2], strict=True):
+            props[f"attitude/{name}-rad"] = angle
+            props[f"attitude/{name}-deg"] = angle * deg
+        props["attitude/roll-rad"], props["attitude/pitch-rad"] = inp.attitude[:2]
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):
         for kind in ("aero-rad_sec", "rad_sec"):
             props[f"velocities/{axis}-{kind}"] = rate

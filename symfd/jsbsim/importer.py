@@ -560,7 +560,8 @@ def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting]
                     q=sym("q"), r=sym("r"), mach=sym("mach"), density=sym("rho"),
                     speed_of_sound=sym("a"), qbar=sym("qbar"), altitude=sym("h"),
                     controls={c.name: sym(c.name) for c in controls},
-                    settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3))
+                    settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3),
+                    attitude=(sym("phi"), sym("theta"), sym("psi")))
     model.evaluate(inp)
 
 
