@@ -278,3 +278,64 @@ def test_gas_cells_refused_by_name(name):
         import_jsbsim(f"jsbsim:{name}")
     assert info.value.construct.startswith("<buoyant_forces>")
     assert re.search(rf"{name}\.xml:\d+$", info.value.where)
+
+
+_ATTITUDE = """<?xml version="1.0"?>
+<fdm_config name="attitude" version="2.0">
+ <metrics>
+  <wingarea unit="FT2">200</wingarea><wingspan unit="FT">40</wingspan><chord unit="FT">5</chord>
+  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+ </metrics>
+ <mass_balance>
+  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
+  <emptywt unit="LBS">3000</emptywt>
+  <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+ </mass_balance>
+ <aerodynamics>
+  <axis name="ROLL"><function name="aero/l"><product><property>aero/qbar-area</property>
+   <property>metrics/bw-ft</property><property>attitude/roll-rad</property>
+   <value>-0.005</value></product></function></axis>
+  <axis name="PITCH"><function name="aero/m"><product><property>aero/qbar-area</property>
+   <property>metrics/cbarw-ft</property><property>attitude/theta-deg</property>
+   <value>0.001</value></product></function></axis>
+ </aerodynamics>
+</fdm_config>
+"""
+
+
+@pytest.fixture(scope="module")
+def attitude_aircraft(tmp_path_factory):
+    return load_aircraft(_write(tmp_path_factory.mktemp("att"), "attitude", _ATTITUDE))
+
+
+@pytest.mark.parametrize("earth, attitude", [("flat", "euler"), ("flat", "quaternion"),
+                                             ("flat", "dcm"), ("rotating", "euler")])
+def test_aero_reads_the_attitude_in_every_model_form(attitude_aircraft, earth, attitude):
+    """Aerodynamics reading attitude/roll-rad and attitude/theta-deg (the L410's roll
+    term) see the body's Euler angles relative to local NED in every model form: at rest
+    in rotation, p_dot = -0.005 qbar S b phi / Ixx and q_dot = 0.001 qbar S c theta[deg] /
+    Iyy (c.g. at the reference point, no other moment)."""
+    from symfd.eom import build_model
+
+    model = build_model(attitude_aircraft, attitude=attitude, earth=earth)
+    phi, theta, speed, h = 0.3, 0.1, 60.0, 1000.0
+    form = model.form.attitude
+    values = dict(zip((v.name for v in form.variables), form.from_euler(phi, theta, 0.0),
+                      strict=True))
+    if earth == "flat":
+        values.update(u=speed * math.cos(theta), w=speed * math.sin(theta), z=-h)
+    else:
+        values.update(V_N=speed, R=model.parameter_vector()[model.parameters.index("R_earth")]
+                      + h)
+    x, u, p = model.state_vector(values), model.input_vector(), model.parameter_vector()
+    xdot = np.ravel(model.dynamics(x, u, p))
+    out = model.output_dict(x, u, p)
+    for name, angle in (("phi", phi), ("theta", theta)):   # outputs where not states
+        assert float(out.get(name, values.get(name))) == pytest.approx(angle, abs=1e-12)
+    qs = float(out["qbar"]) * attitude_aircraft.geometry.S
+    inertia = attitude_aircraft.inertia
+    assert xdot[model.states.index("p")] == pytest.approx(
+        -0.005 * qs * attitude_aircraft.geometry.b * phi / inertia[0, 0], rel=1e-9)
+    assert xdot[model.states.index("q")] == pytest.approx(
+        0.001 * qs * attitude_aircraft.geometry.cbar * math.degrees(theta) / inertia[1, 1],
+        rel=1e-9)
