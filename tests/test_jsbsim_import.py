@@ -209,7 +209,8 @@ def test_unknown_shipped_name():
 
 def _reference_trim(aircraft):
     """Trim at the reference condition (1000 m, the speed of C_L = 0.5): level with
-    thrust, else a glide."""
+    thrust, else a glide; the bank is free for an aircraft without both a roll and a yaw
+    effector (one lateral control cannot hold both moments at zero bank)."""
     from symfd.eom import build_model
     from symfd.trim import trim
 
@@ -217,9 +218,11 @@ def _reference_trim(aircraft):
     speed = math.sqrt(2 * aircraft.mass * 9.80665 / (1.11166 * aircraft.geometry.S * 0.5))
     assert ref["altitude"] == 1000.0 and ref["airspeed"] == pytest.approx(speed, rel=1e-5)
     model = build_model(aircraft)
+    bank = [] if {"roll", "yaw"} <= {c.role for c in aircraft.controls} else ["phi"]
     if aircraft.propulsion is not None:
-        return trim(model, altitude=1000.0, airspeed=speed)
-    return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb", free=["gamma"])
+        return trim(model, altitude=1000.0, airspeed=speed, free=bank)
+    return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
+                free=["gamma", *bank])
 
 
 def test_coverage_of_shipped_aircraft(capsys):
@@ -242,13 +245,16 @@ def test_coverage_of_shipped_aircraft(capsys):
             assert result.max_residual < 1e-8
             rows["trimmed"].append(name)
         except SymfdError as exc:
-            rows["loaded"].append(f"{name} ({str(exc).split(';')[0][:60]})")
+            why = "no controls" if not aircraft.controls else str(exc).split(";")[0][:60]
+            rows["loaded"].append(f"{name} ({why})")
     with capsys.disabled():
         print("\nJSBSim coverage: " + ", ".join(f"{k} {len(v)}" for k, v in rows.items()))
         for key, names in rows.items():
             print(f"  {key}: {', '.join(names)}")
     assert sum(len(v) for v in rows.values()) == len(shipped_aircraft())
-    assert {"c172x", "737", "f16", "A320"} <= set(rows["trimmed"])
+    assert len(rows["trimmed"]) >= 37 and rows["rejected"] == ["blank"]
+    assert {"c172x", "737", "f16", "A320", "787-8", "c310", "global5000", "OV10", "L410",
+            "Short_S23"} <= set(rows["trimmed"])
 
 
 def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):
