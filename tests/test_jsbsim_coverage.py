@@ -163,7 +163,8 @@ def test_non_positive_definite_jsbsim_inertia_refused(tmp_path):
     still refused, naming the principal moments."""
     xml = _write(tmp_path, "shapes", _SHAPES.replace(
         '<ixz unit="SLUG*FT2">20</ixz>', '<ixz unit="SLUG*FT2">1500</ixz>'))
-    with pytest.raises(AircraftError, match="positive definite tensor, got principal"):
+    with pytest.raises(AircraftError, match=r"shapes\.xml:\d+: <mass_balance> inertia: "
+                                            r"expected a positive definite tensor, got "):
         load_aircraft(xml)
 
 
@@ -339,3 +340,45 @@ def test_aero_reads_the_attitude_in_every_model_form(attitude_aircraft, earth, a
     assert xdot[model.states.index("q")] == pytest.approx(
         0.001 * qs * attitude_aircraft.geometry.cbar * math.degrees(theta) / inertia[1, 1],
         rel=1e-9)
+
+
+@pytest.mark.parametrize("mach", [0.3, 0.85, 1.3, 2.2])
+def test_calibrated_airspeed_equals_jsbsim(tmp_path, mach):
+    """velocities/vc-kts (the Boeing 314's hull tables read it) from Mach and the static
+    pressure rho a^2 / 1.4 equals JSBSim's, subsonic and behind a normal shock."""
+    from symfd.jsbsim.aero import PSF, calibrated_airspeed_fps
+
+    _write(tmp_path, "shapes", _SHAPES)
+    fdm = _load(tmp_path, "shapes")
+    fdm["ic/h-sl-ft"] = 20000.0
+    fdm["ic/mach"] = mach
+    fdm.run_ic()
+    g = fdm.get_property_value
+    rho, a = g("atmosphere/rho-slugs_ft3") * SLUG / FT**3, g("atmosphere/a-fps") * FT
+    assert rho * a**2 / 1.4 / PSF == pytest.approx(g("atmosphere/P-psf"), rel=1e-12)
+    vc = calibrated_airspeed_fps(g("velocities/mach"), g("atmosphere/P-psf"))
+    assert vc == pytest.approx(g("velocities/vc-fps"), rel=1e-12)
+
+
+def test_flight_path_properties_equal_jsbsim(tmp_path):
+    """flight-path/gamma-rad and velocities/v-down-fps (no wind) from the attitude and the
+    air data equal JSBSim's at a banked, pitched, sideslipping state."""
+    from dataclasses import replace
+
+    from test_jsbsim_import import _symfd_input
+
+    xml = _write(tmp_path, "shapes", _SHAPES)
+    fdm = _load(tmp_path, "shapes")
+    for key, value in {"h-sl-ft": 8000.0, "vt-fps": 300.0, "alpha-deg": 6.0, "beta-deg": -3.0,
+                       "phi-deg": 25.0, "theta-deg": -4.0, "psi-deg": 40.0}.items():
+        fdm[f"ic/{key}"] = value
+    fdm.run_ic()
+    g = fdm.get_property_value
+    aircraft = load_aircraft(xml)
+    inp, _ = _symfd_input(fdm, aircraft)
+    inp = replace(inp, attitude=(g("attitude/phi-rad"), g("attitude/theta-rad"),
+                                 g("attitude/psi-rad")))
+    props = aircraft.aero.properties(inp)
+    for name in ("flight-path/gamma-rad", "velocities/v-down-fps", "attitude/roll-rad",
+                 "attitude/pitch-rad"):
+        assert props[name] == pytest.approx(g(name), rel=1e-9, abs=1e-12)

@@ -54,6 +54,48 @@ KT = 1852.0 / 3600.0
 
 CL_SQUARED = "aero/cl-squared"
 
+GAMMA_AIR = 1.4
+"""Ratio of specific heats of air (JSBSim's ``SHRatio``)."""
+SEA_LEVEL_PRESSURE_PSF = 2116.228
+"""JSBSim's standard-day sea-level pressure [lbf/ft^2]."""
+SEA_LEVEL_SOUND_SPEED_FPS = math.sqrt(GAMMA_AIR * 8.31432 / 28.9645e-3 * 288.15) / FT
+"""JSBSim's standard-day sea-level speed of sound, sqrt(SHRatio R* / M_air T0) [ft/s]."""
+
+
+def _impact_pressure(mach: Scalar, pressure: Scalar) -> Scalar:
+    """Pitot total minus static pressure (``FGAuxiliary::PitotTotalPressure``):
+    isentropic below Mach 1, Rayleigh's normal-shock formula above."""
+    g = GAMMA_AIR
+    subsonic = pressure * bk.power(1 + (g - 1) / 2 * mach * mach, g / (g - 1))
+    m = bk.where(mach > 1, mach, 1.0)  # the supersonic branch, finite everywhere
+    coeff = (0.5 * (g + 1)) ** (g / (g - 1)) * ((g + 1) / (g - 1)) ** (1 / (g - 1))
+    supersonic = pressure * coeff * bk.power(m, 2 * g / (g - 1)) / bk.power(
+        2 * g / (g - 1) * m * m - 1, 1 / (g - 1))
+    return bk.where(mach < 1, subsonic, supersonic) - pressure
+
+
+def _mach_from_impact_pressure(qc: Scalar, pressure: Scalar) -> Scalar:
+    """``FGAuxiliary::MachFromImpactPressure``: the isentropic inverse, refined above
+    Mach 1 by its ten fixed-point steps of the Rayleigh formula."""
+    g = GAMMA_AIR
+    a, b = 2 / (g - 1), (g - 1) / g
+    c, d = 2 / b, 1 / (g - 1)
+    coeff = (0.5 * (g + 1)) ** (-0.25 * c) * (0.5 * (g + 1) / g) ** (-0.5 * d)
+    ratio = qc / pressure + 1
+    mach = bk.sqrt(a * (bk.power(ratio, b) - 1))
+    m = mach
+    for _ in range(10):  # above Mach 1 the steps stay above 1; the clamp keeps the
+        m = bk.where(m > 1, m, 1.0)  # unused subsonic branch finite
+        m = coeff * bk.sqrt(ratio * bk.power(1 - 1 / (c * m * m), d))
+    return bk.where(mach > 1, m, mach)
+
+
+def calibrated_airspeed_fps(mach: Scalar, pressure_psf: Scalar) -> Scalar:
+    """JSBSim's calibrated airspeed ``velocities/vc-fps`` at Mach ``mach`` and static
+    pressure ``pressure_psf`` (``FGAuxiliary::VcalibratedFromMach``)."""
+    qc = _impact_pressure(mach, pressure_psf)
+    return SEA_LEVEL_SOUND_SPEED_FPS * _mach_from_impact_pressure(qc, SEA_LEVEL_PRESSURE_PSF)
+
 
 @dataclass(frozen=True)
 class AxisFunctions:
@@ -71,10 +113,13 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     inertial space (no wind, non-rotating Earth); ``aero/alphadot-rad_sec`` and
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
-    reference point's height above the c.g. neglected). The roll and pitch angles
-    (``attitude/phi-rad``, ``attitude/roll-rad``, ...) are those of ``inp.attitude``,
-    when the model form gives one; the heading is not offered (JSBSim's lies in
-    [0, 2 pi), symfd's in (-pi, pi]).
+    reference point's height above the c.g. neglected). The static pressure is
+    ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere) and the calibrated
+    airspeed JSBSim's (:func:`calibrated_airspeed_fps`). The roll and pitch angles
+    (``attitude/phi-rad``, ``attitude/roll-rad``, ...) and the flight path
+    (``flight-path/gamma-rad``, ``velocities/v-down-fps``, no wind) come from
+    ``inp.attitude`` when the model form gives one; the heading is not offered (JSBSim's
+    lies in [0, 2 pi), symfd's in (-pi, pi]).
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -98,15 +143,36 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
         "atmosphere/a-fps": inp.speed_of_sound / FT,
         "velocities/vt-kts": inp.airspeed / KT,
     }
+    pressure = inp.density * inp.speed_of_sound**2 / GAMMA_AIR / PSF  # ideal gas
+    vc = calibrated_airspeed_fps(inp.mach, pressure)
+    props.update({"atmosphere/P-psf": pressure, "velocities/vc-fps": vc,
+                  "velocities/vc-kts": vc * FT / KT})
     if inp.attitude is not None:
-        for name, angle in zip(("phi", "theta"), inp.attitude[:2], strict=True):
-            props[f"attitude/{name}-rad"] = angle
-            props[f"attitude/{name}-deg"] = angle * deg
-        props["attitude/roll-rad"], props["attitude/pitch-rad"] = inp.attitude[:2]
+        props.update(_attitude_properties(inp, vt))
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):
         for kind in ("aero-rad_sec", "rad_sec"):
             props[f"velocities/{axis}-{kind}"] = rate
         props[f"velocities/{axis}-aero-deg_sec"] = rate * deg
+    return props
+
+
+def _attitude_properties(inp: AeroInput, vt: Scalar) -> dict[str, Scalar]:
+    """Roll and pitch angles, and the flight path of the air-relative velocity (no wind:
+    the Earth-relative one), from ``inp.attitude`` (``attitude/*``, ``flight-path/*``,
+    ``velocities/v-down-fps``)."""
+    deg = 180.0 / math.pi
+    phi, theta = inp.attitude[0], inp.attitude[1]
+    props: dict[str, Scalar] = {"attitude/roll-rad": phi, "attitude/pitch-rad": theta}
+    for name, angle in (("phi", phi), ("theta", theta)):
+        props[f"attitude/{name}-rad"] = angle
+        props[f"attitude/{name}-deg"] = angle * deg
+    u = vt * bk.cos(inp.alpha) * bk.cos(inp.beta)
+    v, w = vt * bk.sin(inp.beta), vt * bk.sin(inp.alpha) * bk.cos(inp.beta)
+    down = (-bk.sin(theta) * u + bk.sin(phi) * bk.cos(theta) * v
+            + bk.cos(phi) * bk.cos(theta) * w)
+    gamma = bk.atan2(-down, bk.sqrt(vt * vt - down * down))
+    props.update({"velocities/v-down-fps": down, "flight-path/gamma-rad": gamma,
+                  "flight-path/gamma-deg": gamma * deg})
     return props
 
 

@@ -78,6 +78,9 @@ _SETTING_PROPERTIES = {"aero/stall-hyst-norm": "stall_hyst_norm",
                        "gear/gear-pos-norm": "gear_pos_norm"}
 """Properties with memory or configuration meaning, imported as settings (default 0)."""
 
+WEIGHT = "inertia/weight-lbs"
+"""JSBSim's total weight [lb], read by some aerodynamics (hull and float tables)."""
+
 _THROTTLE_POSITION = re.compile(r"fcs/throttle-pos-norm(\[\d+\])?")
 """The engines' throttle positions: with imported engines, the aerodynamics read the same
 ``throttle`` control the engines do (e.g. propeller drag against throttle)."""
@@ -322,7 +325,7 @@ def _include_sections(root: Node, folders: list[Path]) -> None:
             root.children[k] = doc
 
 
-def _inertia_assumption(inertia: np.ndarray) -> str | None:
+def _inertia_assumption(inertia: np.ndarray, where: str) -> str | None:
     """The recorded assumption of a positive definite inertia violating the triangle
     inequality (JSBSim uses any such tensor as given), or None if it obeys it.
 
@@ -335,7 +338,7 @@ def _inertia_assumption(inertia: np.ndarray) -> str | None:
         return None
     problem = inertia_problem(inertia, triangle=False)
     if problem is not None:
-        raise AircraftError(f"<mass_balance>: inertia: {problem}")
+        raise AircraftError(f"{where}: <mass_balance> inertia: {problem}")
     low, mid, high = np.linalg.eigvalsh(inertia)
     return (f"inertia used as JSBSim does, although its principal moments [{low:.6g}, "
             f"{mid:.6g}, {high:.6g}] kg m^2 violate the triangle inequality ({high:.6g} > "
@@ -593,14 +596,17 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
     assumptions.extend(_external_assumptions(root))
     geometry, metric_props, rp = _metrics(root)
     mass, cg, inertia = mass_balance(root, root.find("propulsion"))
-    triangle = _inertia_assumption(inertia)
+    triangle = _inertia_assumption(inertia, root.find("mass_balance").where)
     if triangle is not None:
         assumptions.append(triangle)
     aero = _aero_section(root, folders)
     definitions = _definitions(aero)
     declared = _declared_constants(root)
-    constants = {**declared, **metric_props}
+    constants = {**declared, **metric_props, WEIGHT: mass / LB}
     referenced = _referenced(aero, definitions)
+    if WEIGHT in {p for p, _ in referenced}:
+        assumptions.append(f"{WEIGHT} = {mass / LB:.8g}, the imported weight, held constant "
+                           "(no fuel burn)")
     assumptions.extend(f"{p} = {declared[p]!r}, its declared value, held constant"
                        for p in sorted({p for p, _ in referenced}) if p in declared
                        and not p.startswith("fcs/"))
