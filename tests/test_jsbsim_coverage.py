@@ -382,3 +382,37 @@ def test_flight_path_properties_equal_jsbsim(tmp_path):
     for name in ("flight-path/gamma-rad", "velocities/v-down-fps", "attitude/roll-rad",
                  "attitude/pitch-rad"):
         assert props[name] == pytest.approx(g(name), rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("name, banked_roll_moment", [("L410", True), ("Boeing314", False)])
+def test_attitude_reading_aircraft_forces_equal_jsbsim(tmp_path, name, banked_roll_moment):
+    """The L410 (a roll moment against attitude/roll-rad) and the Boeing 314 (hull tables
+    of vc-kts, flight path, weight and pitch, which vanish off the water): body-axis
+    aerodynamic force and moment about the c.g. equal JSBSim's at a banked, climbing state
+    with rates, to 1e-9 relative; the L410's moment differs at zero bank."""
+    from dataclasses import replace
+
+    from test_jsbsim_import import STATES, _jsbsim_state, _symfd_input
+
+    xml = _sandbox(name, tmp_path)
+    fdm = _load(tmp_path, name)
+    fdm["ic/phi-deg"] = 20.0
+    fdm["ic/gamma-deg"] = 4.0
+    _jsbsim_state(fdm, STATES["rates"], 250.0)
+    g = fdm.get_property_value
+    aircraft = import_jsbsim(xml).aircraft
+    inp, fixed = _symfd_input(fdm, aircraft)
+    inp = replace(inp, attitude=(g("attitude/phi-rad"), g("attitude/theta-rad"),
+                                 g("attitude/psi-rad")))
+    assert abs(g("attitude/phi-rad")) > 0.3
+    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
+    force = np.add(f_rp, f_cg)
+    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
+    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
+    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
+    np.testing.assert_allclose(force, ref_force, rtol=1e-9, atol=1e-9 * abs(ref_force).max())
+    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
+                               atol=1e-9 * abs(ref_moment).max())
+    level = aircraft.aero.body_loads(replace(inp, attitude=(0.0, 0.0, 0.0)), fixed)
+    change = np.max(np.abs(np.subtract(level[2], m_rp))) / abs(ref_moment).max()
+    assert (change > 1e-4) == banked_roll_moment
