@@ -416,3 +416,39 @@ def test_attitude_reading_aircraft_forces_equal_jsbsim(tmp_path, name, banked_ro
     level = aircraft.aero.body_loads(replace(inp, attitude=(0.0, 0.0, 0.0)), fixed)
     change = np.max(np.abs(np.subtract(level[2], m_rp))) / abs(ref_moment).max()
     assert (change > 1e-4) == banked_roll_moment
+
+
+def test_rocket_grains_and_stage_shapes_equal_jsbsim(tmp_path):
+    """The J246 launcher: no empty weight (JSBSim's default 0), stages as <form> tubes and
+    cylinders, solid boosters as bored CYLINDRICAL grains: mass and inertia equal JSBSim's
+    inertia/* (to its lb->slug constant, 1e-7)."""
+    xml = _sandbox("J246", tmp_path)
+    mass, ref = _jsbsim_inertia(_load(tmp_path, "J246"))
+    aircraft = import_jsbsim(xml).aircraft
+    assert aircraft.mass == pytest.approx(mass, rel=1e-7)
+    np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
+
+
+_GRAIN = """
+ <propulsion>
+  <tank type="FUEL"><location unit="IN"><x>100</x><y>0</y><z>0</z></location>
+   <radius unit="FT">1.5</radius>
+   <grain_config type="{kind}"><length unit="FT">8</length>
+    <bore_diameter unit="FT">1</bore_diameter></grain_config>
+   <capacity unit="LBS">2000</capacity><contents unit="LBS">{contents}</contents>
+  </tank>
+ </propulsion>
+"""
+
+
+@pytest.mark.parametrize("kind", ["CYLINDRICAL", "ENDBURNING"])
+def test_partly_burnt_grain_inertia_equals_jsbsim(tmp_path, kind):
+    """A grain 60 % full: the bore has widened (cylindrical) or the grain shortened (end
+    burning) as FGTank computes; the inertia equals JSBSim's."""
+    text = _SHAPES.replace(" <ground_reactions/>",
+                           " <ground_reactions/>" + _GRAIN.format(kind=kind, contents=1200))
+    xml = _write(tmp_path, "shapes", text)
+    mass, ref = _jsbsim_inertia(_load(tmp_path, "shapes"))
+    aircraft = load_aircraft(xml)
+    assert aircraft.mass == pytest.approx(mass, rel=1e-7)
+    np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())

@@ -245,7 +245,7 @@ def mass_balance(root: Node, propulsion: Node | None) -> tuple[float, np.ndarray
         contents, where, own_tank = _tank(tank)
         if contents > 0:
             items.append((contents, where))
-            own = own + own_tank * np.eye(3)
+            own = own + own_tank
     mass = sum(m for m, _ in items)
     if not mass > 0:
         raise AircraftError(f"{mb.where}: <mass_balance>: expected a positive total of "
@@ -255,16 +255,40 @@ def mass_balance(root: Node, propulsion: Node | None) -> tuple[float, np.ndarray
     return mass, cg, inertia + own
 
 
-def _tank(tank: Node) -> tuple[float, np.ndarray, float]:
-    """``(contents [kg], location [m], own moment of inertia [kg m^2])`` of a liquid tank.
+def _grain_inertia(tank: Node, contents: float, radius: float) -> np.ndarray:
+    """The own inertia [kg m^2] of a solid-propellant grain (``<grain_config>``), as
+    ``FGTank::CalculateInertias``: a cylinder about the body x axis burning from its bore
+    (``CYLINDRICAL``: the bore widens with the burnt fraction) or from its end
+    (``ENDBURNING``: it shortens), ``I_xx = m (R^2 + r^2) / 2``, ``I_yy = I_zz = m (3 (R^2
+    + r^2) + L^2) / 12``."""
+    grain = tank.find("grain_config")
+    kind = grain.attrib.get("type", "")
+    if kind not in ("CYLINDRICAL", "ENDBURNING"):
+        raise UnsupportedConstructError(f"<grain_config type={kind!r}>", grain.where)
+    fill = contents / _quantity(tank.find("capacity"), "mass", tank.where)
+    length = _quantity(grain.find("length"), "length", grain.where, 0.0)
+    bore = 0.0
+    if kind == "CYLINDRICAL":
+        bore = _quantity(grain.find("bore_diameter"), "length", grain.where, 0.0) / 2
+        if not bore < radius:
+            raise AircraftError(f"{grain.where}: <bore_diameter>: expected less than the "
+                                f"grain's diameter {2 * radius:.6g} m, got {2 * bore:.6g} m")
+        bore = math.sqrt(radius**2 - fill * (radius**2 - bore**2))
+    else:
+        length = fill * length
+    squares = radius**2 + bore**2
+    across = contents * (3 * squares + length**2) / 12
+    return np.diag([contents * squares / 2, across, across])
+
+
+def _tank(tank: Node) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(contents [kg], location [m], own inertia tensor [kg m^2])`` of a tank.
 
     As ``FGTank``: the location moves from ``drain_location`` to ``location`` with
-    the fill ratio, and the contents are a sphere of the tank's radius,
-    ``0.4 k m R^2`` about each axis (``k`` the ``inertia_factor``, default 1).
+    the fill ratio; liquid contents are a sphere of the tank's radius, ``0.4 k m R^2``
+    about each axis (``k`` the ``inertia_factor``, default 1); solid propellant is its
+    grain (:func:`_grain_inertia`).
     """
-    if tank.find("grain_config") is not None:
-        raise UnsupportedConstructError("<tank> with <grain_config> (solid propellant)",
-                                        tank.where)
     contents = _quantity(tank.find("contents"), "mass", tank.where, 0.0)
     location = _location(tank.find("location"), tank.where)
     if tank.find("drain_location") is not None and contents > 0:
@@ -272,8 +296,10 @@ def _tank(tank: Node) -> tuple[float, np.ndarray, float]:
         drain = _location(tank.find("drain_location"), tank.where)
         location = drain + contents / capacity * (location - drain)
     radius = _quantity(tank.find("radius"), "length", tank.where, 0.0)
+    if tank.find("grain_config") is not None:
+        return contents, location, _grain_inertia(tank, contents, radius)
     factor = tank.find("inertia_factor").number() if tank.find("inertia_factor") else 1.0
-    return contents, location, 0.4 * factor * contents * radius**2
+    return contents, location, 0.4 * factor * contents * radius**2 * np.eye(3)
 
 
 def _metrics(root: Node) -> tuple[Geometry, dict[str, float], np.ndarray]:
