@@ -39,7 +39,8 @@ from symfd.backend import Scalar
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "air_properties"]
+__all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "air_properties",
+           "calibrated_airspeed_fps"]
 
 FT = 0.3048
 """1 ft [m]."""
