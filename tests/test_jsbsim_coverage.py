@@ -304,13 +304,29 @@ _ATTITUDE = """<?xml version="1.0"?>
 """
 
 
+def _state(model, phi: float, theta: float, speed: float = 60.0, h: float = 1000.0) -> dict:
+    """State values at rest in rotation, bank ``phi``, pitch ``theta``: on the flat Earth
+    the velocity along the horizon (alpha = theta), on the rotating Earth due north."""
+    form = model.form.attitude
+    values = dict(zip((v.name for v in form.variables), form.from_euler(phi, theta, 0.0),
+                      strict=True))
+    if model.form.earth == "flat":
+        values.update(u=speed * math.cos(theta), w=speed * math.sin(theta), z=-h)
+    else:
+        radius = model.parameter_vector()[model.parameters.index("R_earth")]
+        values.update(V_N=speed, R=radius + h)
+    return values
+
+
+FORMS = [("flat", "euler"), ("flat", "quaternion"), ("flat", "dcm"), ("rotating", "euler")]
+
+
 @pytest.fixture(scope="module")
 def attitude_aircraft(tmp_path_factory):
     return load_aircraft(_write(tmp_path_factory.mktemp("att"), "attitude", _ATTITUDE))
 
 
-@pytest.mark.parametrize("earth, attitude", [("flat", "euler"), ("flat", "quaternion"),
-                                             ("flat", "dcm"), ("rotating", "euler")])
+@pytest.mark.parametrize("earth, attitude", FORMS)
 def test_aero_reads_the_attitude_in_every_model_form(attitude_aircraft, earth, attitude):
     """Aerodynamics reading attitude/roll-rad and attitude/theta-deg (the L410's roll
     term) see the body's Euler angles relative to local NED in every model form: at rest
@@ -319,15 +335,8 @@ def test_aero_reads_the_attitude_in_every_model_form(attitude_aircraft, earth, a
     from symfd.eom import build_model
 
     model = build_model(attitude_aircraft, attitude=attitude, earth=earth)
-    phi, theta, speed, h = 0.3, 0.1, 60.0, 1000.0
-    form = model.form.attitude
-    values = dict(zip((v.name for v in form.variables), form.from_euler(phi, theta, 0.0),
-                      strict=True))
-    if earth == "flat":
-        values.update(u=speed * math.cos(theta), w=speed * math.sin(theta), z=-h)
-    else:
-        values.update(V_N=speed, R=model.parameter_vector()[model.parameters.index("R_earth")]
-                      + h)
+    phi, theta = 0.3, 0.1
+    values = _state(model, phi, theta)
     x, u, p = model.state_vector(values), model.input_vector(), model.parameter_vector()
     xdot = np.ravel(model.dynamics(x, u, p))
     out = model.output_dict(x, u, p)
@@ -452,3 +461,30 @@ def test_partly_burnt_grain_inertia_equals_jsbsim(tmp_path, kind):
     aircraft = load_aircraft(xml)
     assert aircraft.mass == pytest.approx(mass, rel=1e-7)
     np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
+
+
+@pytest.mark.parametrize("earth, attitude", FORMS)
+def test_triangle_waiver_reaches_every_model_form(earth, attitude):
+    """The c310's waived tensor is the model's (parameters Ixx..Iyz) and passes the model's
+    numeric mass check in every form; the same tensor without the waiver is refused
+    there too."""
+    from dataclasses import replace
+
+    from symfd.eom import build_model
+    from symfd.errors import ModelError
+
+    aircraft = load_aircraft("jsbsim:c310")
+    model = build_model(aircraft, attitude=attitude, earth=earth)
+    p = model.parameter_vector()
+    i = aircraft.inertia
+    given = dict(Ixx=i[0, 0], Iyy=i[1, 1], Izz=i[2, 2], Ixz=-i[0, 2], Ixy=-i[0, 1],
+                 Iyz=-i[1, 2])
+    for name, value in given.items():
+        assert p[model.parameters.index(name)] == pytest.approx(value, rel=1e-15, abs=1e-9)
+    x, u = model.state_vector(_state(model, 0.1, 0.05)), model.input_vector()
+    assert np.all(np.isfinite(model.dynamics(x, u, p)))
+    strict = replace(model, checks=build_model(replace(
+        aircraft, inertia=np.diag([3.0, 4.0, 5.0]), triangle_inequality=True),
+        attitude=attitude, earth=earth).checks)
+    with pytest.raises(ModelError, match="triangle inequality"):
+        strict.dynamics(x, u, p)
