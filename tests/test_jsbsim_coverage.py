@@ -488,3 +488,15 @@ def test_triangle_waiver_reaches_every_model_form(earth, attitude):
         attitude=attitude, earth=earth).checks)
     with pytest.raises(ModelError, match="triangle inequality"):
         strict.dynamics(x, u, p)
+
+
+def test_old_format_file_refused_in_one_line(capsys):
+    """The shipped 'blank' is a pre-2.0 <FDM_CONFIG> file (JSBSim 1.3 does not load it
+    either): one line, exit status 2, naming the format."""
+    from symfd.cli import main
+
+    assert main(["import-jsbsim", "jsbsim:blank"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert re.search(r"blank\.xml:1: expected a JSBSim <fdm_config> aircraft file, got "
+                     r"<FDM_CONFIG> \(the pre-2\.0 JSBSim format", err)

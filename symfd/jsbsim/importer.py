@@ -607,8 +607,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
     path, folders = jsbsim_path(name_or_path)
     root = parse_xml(path)
     if root.tag != "fdm_config":
+        old = " (the pre-2.0 JSBSim format, which JSBSim itself no longer reads)" if (
+            root.tag == "FDM_CONFIG") else ""
         raise AircraftError(f"{root.where}: expected a JSBSim <fdm_config> aircraft file, "
-                            f"got <{root.tag}>")
+                            f"got <{root.tag}>{old}")
     assumptions = [
         "flight control system not imported: the surface positions the aerodynamics read "
         "are the controls (no actuator lag, bias or feedback such as a yaw damper)",
