@@ -354,7 +354,10 @@ def test_aero_reads_the_attitude_in_every_model_form(attitude_aircraft, earth, a
 @pytest.mark.parametrize("mach", [0.3, 0.85, 1.3, 2.2])
 def test_calibrated_airspeed_equals_jsbsim(tmp_path, mach):
     """velocities/vc-kts (the Boeing 314's hull tables read it) from Mach and the static
-    pressure rho a^2 / 1.4 equals JSBSim's, subsonic and behind a normal shock."""
+    pressure rho a^2 / 1.4 equals JSBSim's, subsonic and behind a normal shock; so does
+    the equivalent airspeed ve-kts and the Reynolds number aero/Re (the Camel's)."""
+    from test_jsbsim_import import _symfd_input
+
     from symfd.jsbsim.aero import PSF, calibrated_airspeed_fps
 
     _write(tmp_path, "shapes", _SHAPES)
@@ -367,6 +370,10 @@ def test_calibrated_airspeed_equals_jsbsim(tmp_path, mach):
     assert rho * a**2 / 1.4 / PSF == pytest.approx(g("atmosphere/P-psf"), rel=1e-12)
     vc = calibrated_airspeed_fps(g("velocities/mach"), g("atmosphere/P-psf"))
     assert vc == pytest.approx(g("velocities/vc-fps"), rel=1e-12)
+    aircraft = load_aircraft(tmp_path / "aircraft" / "shapes" / "shapes.xml")
+    props = aircraft.aero.properties(_symfd_input(fdm, aircraft)[0])
+    for name in ("velocities/vc-kts", "velocities/ve-kts", "velocities/ve-fps", "aero/Re"):
+        assert props[name] == pytest.approx(g(name), rel=1e-9)
 
 
 def test_flight_path_properties_equal_jsbsim(tmp_path):
@@ -500,3 +507,30 @@ def test_old_format_file_refused_in_one_line(capsys):
     assert len(err.splitlines()) == 1
     assert re.search(r"blank\.xml:1: expected a JSBSim <fdm_config> aircraft file, got "
                      r"<FDM_CONFIG> \(the pre-2\.0 JSBSim format", err)
+
+
+def test_propulsion_loads_read_by_aero_are_zero_without_propulsion(tmp_path):
+    """The pogo's roll moment counters the propeller torque (moments/l-prop-lbsft, -1 x).
+    With its propulsion not imported (no thrust) the import records that moment as 0, and
+    the aerodynamic loads equal JSBSim's with its engine off (its torque 0) to 1e-9; a
+    torque given instead enters the roll moment as the file says, -1 x."""
+    from test_jsbsim_import import STATES, _jsbsim_state, _symfd_input
+
+    xml = _sandbox("pogo-jsbsim", tmp_path)
+    fdm = _load(tmp_path, "pogo-jsbsim")
+    _jsbsim_state(fdm, STATES["sideslip"], 150.0)
+    g = fdm.get_property_value
+    assert g("moments/l-prop-lbsft") == 0.0
+    imported = import_jsbsim(xml)
+    assert "moments/l-prop-lbsft = 0, as the propulsion is not imported" in imported.assumptions
+    aircraft = imported.aircraft
+    inp, fixed = _symfd_input(fdm, aircraft)
+    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
+    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
+    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
+    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
+    np.testing.assert_allclose(np.add(f_rp, f_cg), ref_force, rtol=1e-9,
+                               atol=1e-9 * abs(ref_force).max())
+    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9, atol=1e-9 * abs(ref_moment).max())
+    powered = aircraft.aero.body_loads(inp, {**fixed, "moments/l-prop-lbsft": 250.0})[2]
+    assert powered[0] - m_rp[0] == pytest.approx(-250.0, rel=1e-12)

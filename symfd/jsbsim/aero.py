@@ -40,7 +40,7 @@ from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
 __all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "air_properties",
-           "calibrated_airspeed_fps"]
+           "calibrated_airspeed_fps", "reynolds_number"]
 
 FT = 0.3048
 """1 ft [m]."""
@@ -59,8 +59,23 @@ GAMMA_AIR = 1.4
 """Ratio of specific heats of air (JSBSim's ``SHRatio``)."""
 SEA_LEVEL_PRESSURE_PSF = 2116.228
 """JSBSim's standard-day sea-level pressure [lbf/ft^2]."""
-SEA_LEVEL_SOUND_SPEED_FPS = math.sqrt(GAMMA_AIR * 8.31432 / 28.9645e-3 * 288.15) / FT
+_R_T0 = 8.31432 / 28.9645e-3 * 288.15 / FT**2
+"""JSBSim's R* / M_air times its standard-day sea-level temperature [ft^2/s^2]."""
+SEA_LEVEL_SOUND_SPEED_FPS = math.sqrt(GAMMA_AIR * _R_T0)
 """JSBSim's standard-day sea-level speed of sound, sqrt(SHRatio R* / M_air T0) [ft/s]."""
+SEA_LEVEL_DENSITY = SEA_LEVEL_PRESSURE_PSF / _R_T0
+"""JSBSim's standard-day sea-level density ``StdDaySLdensity`` [slug/ft^3]."""
+_R_AIR = _R_T0 / 518.67
+"""JSBSim's gas constant of air ``Reng0`` [ft^2/(s^2 degR)]."""
+
+
+def reynolds_number(vt_fps: Scalar, a_fps: Scalar, rho: Scalar, cbar_ft: float) -> Scalar:
+    """JSBSim's ``aero/Re``: ``V cbar / nu``, the kinematic viscosity ``nu = mu / rho`` from
+    Sutherland's law ``mu = 2.26969e-8 T^1.5 / (198.72 + T)`` at the temperature
+    ``T = a^2 / (1.4 R)`` [degR] (``FGAtmosphere``, ``FGAuxiliary``)."""
+    temperature = a_fps * a_fps / (GAMMA_AIR * _R_AIR)
+    viscosity = 2.269690e-08 * bk.power(temperature, 1.5) / (198.72 + temperature)
+    return vt_fps * cbar_ft * rho / viscosity
 
 
 def _impact_pressure(mach: Scalar, pressure: Scalar) -> Scalar:
@@ -115,9 +130,10 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
     reference point's height above the c.g. neglected). The static pressure is
-    ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere) and the calibrated
-    airspeed JSBSim's (:func:`calibrated_airspeed_fps`). The roll and pitch angles
-    (``attitude/phi-rad``, ``attitude/roll-rad``, ...) and the flight path
+    ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere), the calibrated
+    airspeed JSBSim's (:func:`calibrated_airspeed_fps`), the equivalent airspeed
+    ``sqrt(2 qbar / rho_SL)`` and the Reynolds number :func:`reynolds_number`. The roll
+    and pitch angles (``attitude/phi-rad``, ``attitude/roll-rad``, ...) and the flight path
     (``flight-path/gamma-rad``, ``velocities/v-down-fps``, no wind) come from
     ``inp.attitude`` when the model form gives one; the heading is not offered (JSBSim's
     lies in [0, 2 pi), symfd's in (-pi, pi]).
@@ -146,8 +162,12 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     }
     pressure = inp.density * inp.speed_of_sound**2 / GAMMA_AIR / PSF  # ideal gas
     vc = calibrated_airspeed_fps(inp.mach, pressure)
+    ve = bk.sqrt(2 * qbar / SEA_LEVEL_DENSITY)
+    props["aero/Re"] = reynolds_number(vt, props["atmosphere/a-fps"],
+                                       props["atmosphere/rho-slugs_ft3"], cbar_ft)
     props.update({"atmosphere/P-psf": pressure, "velocities/vc-fps": vc,
-                  "velocities/vc-kts": vc * FT / KT})
+                  "velocities/vc-kts": vc * FT / KT, "velocities/ve-fps": ve,
+                  "velocities/ve-kts": ve * FT / KT})
     if inp.attitude is not None:
         props.update(_attitude_properties(inp, vt))
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):

@@ -78,6 +78,11 @@ _SETTING_PROPERTIES = {"aero/stall-hyst-norm": "stall_hyst_norm",
                        "gear/gear-pos-norm": "gear_pos_norm"}
 """Properties with memory or configuration meaning, imported as settings (default 0)."""
 
+PROPULSION_LOADS = tuple(f"forces/fb{a}-prop-lbs" for a in "xyz") + tuple(
+    f"moments/{a}-prop-lbsft" for a in "lmn")
+"""JSBSim's propulsive force and moment, which some aerodynamics read (a roll moment
+countering the propeller torque): 0 when the propulsion is not imported (no thrust)."""
+
 WEIGHT = "inertia/weight-lbs"
 """JSBSim's total weight [lb], read by some aerodynamics (hull and float tables)."""
 
@@ -640,6 +645,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                        and not p.startswith("fcs/"))
     fcs = sorted({p for p, _ in referenced if p.startswith("fcs/")})
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    if propulsion is None:
+        read = sorted({p for p, _ in referenced} & set(PROPULSION_LOADS))
+        constants.update(dict.fromkeys(read, 0.0))
+        assumptions.extend(f"{p} = 0, as the propulsion is not imported" for p in read)
     throttles = [p for p in fcs if propulsion is not None and _THROTTLE_POSITION.fullmatch(p)]
     controls, control_props = _controls(root, [p for p in fcs if p not in throttles],
                                         assumptions)
