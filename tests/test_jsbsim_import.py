@@ -252,9 +252,9 @@ def test_coverage_of_shipped_aircraft(capsys):
         for key, names in rows.items():
             print(f"  {key}: {', '.join(names)}")
     assert sum(len(v) for v in rows.values()) == len(shipped_aircraft())
-    assert len(rows["trimmed"]) >= 38 and rows["rejected"] == ["blank"]
+    assert len(rows["trimmed"]) >= 39 and rows["rejected"] == ["blank"]
     assert {"c172x", "737", "f16", "A320", "787-8", "c310", "global5000", "OV10", "L410",
-            "Boeing314", "Short_S23"} <= set(rows["trimmed"])
+            "Boeing314", "Short_S23", "pogo-jsbsim"} <= set(rows["trimmed"])
 
 
 def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):
