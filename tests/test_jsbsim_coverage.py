@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,6 +37,36 @@ def _jsbsim_inertia(fdm) -> tuple[float, np.ndarray]:
                     [-ixy, g("inertia/iyy-slugs_ft2"), -iyz],
                     [ixz, -iyz, g("inertia/izz-slugs_ft2")]]) * SLUG * FT**2
     return g("inertia/mass-slugs") * SLUG, ref
+
+
+_SYSTEMS = [rf"<{tag}\b[^>]*/>|<{tag}\b.*?</{tag}>" for tag in
+            ("flight_control", "system", "autopilot")]
+
+
+def _bare(name: str, tmp: Path) -> Path:
+    """A stripped copy (:func:`_sandbox`) without flight-control and system elements: the
+    surface positions are plain properties, set from outside in JSBSim and the controls in
+    symfd (the chain is not what these tests check)."""
+    xml = _sandbox(name, tmp)
+    text = xml.read_text()
+    for pattern in _SYSTEMS:
+        text = re.sub(pattern, "", text, flags=re.S)
+    xml.write_text(text)
+    return xml
+
+
+def _set_surfaces(fdm, aircraft, seed: int = 0) -> None:
+    """Give every surface property the aerodynamics read a value inside its limits."""
+    rng = np.random.default_rng(seed)
+    for prop, (control, scale, magnitude) in aircraft.aero.control_properties.items():
+        c = aircraft.controls[aircraft.control_index(control)]
+        value = rng.uniform(0.2, 0.6) * (c.max if rng.random() < 0.5 else c.min) * scale
+        if magnitude:
+            continue
+        fdm[prop] = value
+        mag = "fcs/mag-" + prop[len("fcs/"):]
+        if mag in aircraft.aero.control_properties:
+            fdm[mag] = abs(value)
 
 
 def _load(tmp, name: str):
@@ -410,14 +441,16 @@ def test_attitude_reading_aircraft_forces_equal_jsbsim(tmp_path, name, banked_ro
 
     from test_jsbsim_import import STATES, _jsbsim_state, _symfd_input
 
-    xml = _sandbox(name, tmp_path)
+    xml = _bare(name, tmp_path)
     fdm = _load(tmp_path, name)
+    aircraft = import_jsbsim(xml).aircraft
+    _set_surfaces(fdm, aircraft)
     fdm["ic/phi-deg"] = 20.0
     fdm["ic/gamma-deg"] = 4.0
     _jsbsim_state(fdm, STATES["rates"], 250.0)
     g = fdm.get_property_value
-    aircraft = import_jsbsim(xml).aircraft
     inp, fixed = _symfd_input(fdm, aircraft)
+    assert max(abs(v) for v in inp.controls.values()) > 0.01
     inp = replace(inp, attitude=(g("attitude/phi-rad"), g("attitude/theta-rad"),
                                  g("attitude/psi-rad")))
     assert abs(g("attitude/phi-rad")) > 0.3
@@ -516,12 +549,13 @@ def test_propulsion_loads_read_by_aero_are_zero_without_propulsion(tmp_path):
     torque given instead enters the roll moment as the file says, -1 x."""
     from test_jsbsim_import import STATES, _jsbsim_state, _symfd_input
 
-    xml = _sandbox("pogo-jsbsim", tmp_path)
+    xml = _bare("pogo-jsbsim", tmp_path)
     fdm = _load(tmp_path, "pogo-jsbsim")
+    imported = import_jsbsim(xml)
+    _set_surfaces(fdm, imported.aircraft)
     _jsbsim_state(fdm, STATES["sideslip"], 150.0)
     g = fdm.get_property_value
     assert g("moments/l-prop-lbsft") == 0.0
-    imported = import_jsbsim(xml)
     assert "moments/l-prop-lbsft = 0, as the propulsion is not imported" in imported.assumptions
     aircraft = imported.aircraft
     inp, fixed = _symfd_input(fdm, aircraft)
