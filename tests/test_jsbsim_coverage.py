@@ -407,9 +407,11 @@ def test_calibrated_airspeed_equals_jsbsim(tmp_path, mach):
         assert props[name] == pytest.approx(g(name), rel=1e-9)
 
 
-def test_flight_path_properties_equal_jsbsim(tmp_path):
-    """flight-path/gamma-rad and velocities/v-down-fps (no wind) from the attitude and the
-    air data equal JSBSim's at a banked, pitched, sideslipping state."""
+@pytest.mark.parametrize("psi", [40.0, -130.0])
+def test_flight_path_properties_equal_jsbsim(tmp_path, psi):
+    """The Euler angles (heading in JSBSim's [0, 2 pi)), the NED and body velocity and
+    the flight path (no wind) from the attitude and the air data equal JSBSim's at a
+    banked, pitched, sideslipping state, heading east of north and west of south."""
     from dataclasses import replace
 
     from test_jsbsim_import import _symfd_input
@@ -417,7 +419,7 @@ def test_flight_path_properties_equal_jsbsim(tmp_path):
     xml = _write(tmp_path, "shapes", _SHAPES)
     fdm = _load(tmp_path, "shapes")
     for key, value in {"h-sl-ft": 8000.0, "vt-fps": 300.0, "alpha-deg": 6.0, "beta-deg": -3.0,
-                       "phi-deg": 25.0, "theta-deg": -4.0, "psi-deg": 40.0}.items():
+                       "phi-deg": 25.0, "theta-deg": -4.0, "psi-true-deg": psi}.items():
         fdm[f"ic/{key}"] = value
     fdm.run_ic()
     g = fdm.get_property_value
@@ -426,9 +428,12 @@ def test_flight_path_properties_equal_jsbsim(tmp_path):
     inp = replace(inp, attitude=(g("attitude/phi-rad"), g("attitude/theta-rad"),
                                  g("attitude/psi-rad")))
     props = aircraft.aero.properties(inp)
-    for name in ("flight-path/gamma-rad", "velocities/v-down-fps", "attitude/roll-rad",
-                 "attitude/pitch-rad"):
-        assert props[name] == pytest.approx(g(name), rel=1e-9, abs=1e-12)
+    names = [f"velocities/{k}-fps" for k in ("u", "v", "w", "v-north", "v-east", "v-down")]
+    names += [f"attitude/{k}" for k in ("roll-rad", "pitch-rad", "heading-true-rad",
+                                       "psi-deg", "phi-deg", "theta-rad")]
+    for name in ["flight-path/gamma-rad", *names]:
+        assert props[name] == pytest.approx(g(name), rel=1e-9, abs=1e-9)
+    assert g("attitude/heading-true-rad") == pytest.approx(math.radians(psi % 360), rel=1e-9)
 
 
 @pytest.mark.parametrize("name, banked_roll_moment", [("L410", True), ("Boeing314", False)])

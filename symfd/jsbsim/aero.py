@@ -35,6 +35,7 @@ from typing import Any
 
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput, AeroOutput
+from symfd.attitude import dcm_from_euler
 from symfd.backend import Scalar
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
@@ -132,11 +133,12 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     reference point's height above the c.g. neglected). The static pressure is
     ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere), the calibrated
     airspeed JSBSim's (:func:`calibrated_airspeed_fps`), the equivalent airspeed
-    ``sqrt(2 qbar / rho_SL)`` and the Reynolds number :func:`reynolds_number`. The roll
-    and pitch angles (``attitude/phi-rad``, ``attitude/roll-rad``, ...) and the flight path
-    (``flight-path/gamma-rad``, ``velocities/v-down-fps``, no wind) come from
-    ``inp.attitude`` when the model form gives one; the heading is not offered (JSBSim's
-    lies in [0, 2 pi), symfd's in (-pi, pi]).
+    ``sqrt(2 qbar / rho_SL)`` and the Reynolds number :func:`reynolds_number`; the
+    body velocity relative to the Earth (``velocities/u-fps`` ...) is the air-relative one
+    (no wind). The Euler angles (``attitude/phi-rad``, ``attitude/roll-rad``, ...,
+    ``attitude/heading-true-rad`` in JSBSim's [0, 2 pi)), the NED velocity and the flight
+    path (``velocities/v-north-fps``, ``flight-path/gamma-rad``, ...) come from
+    ``inp.attitude`` when the model form gives one.
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -168,8 +170,12 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     props.update({"atmosphere/P-psf": pressure, "velocities/vc-fps": vc,
                   "velocities/vc-kts": vc * FT / KT, "velocities/ve-fps": ve,
                   "velocities/ve-kts": ve * FT / KT})
+    uvw = (props["velocities/u-aero-fps"], props["velocities/v-aero-fps"],
+           props["velocities/w-aero-fps"])
+    props.update(zip(("velocities/u-fps", "velocities/v-fps", "velocities/w-fps"), uvw,
+                     strict=True))
     if inp.attitude is not None:
-        props.update(_attitude_properties(inp, vt))
+        props.update(_attitude_properties(inp, uvw))
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):
         for kind in ("aero-rad_sec", "rad_sec"):
             props[f"velocities/{axis}-{kind}"] = rate
@@ -177,22 +183,24 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     return props
 
 
-def _attitude_properties(inp: AeroInput, vt: Scalar) -> dict[str, Scalar]:
-    """Roll and pitch angles, and the flight path of the air-relative velocity (no wind:
-    the Earth-relative one), from ``inp.attitude`` (``attitude/*``, ``flight-path/*``,
-    ``velocities/v-down-fps``)."""
+def _attitude_properties(inp: AeroInput, uvw: tuple[Scalar, Scalar, Scalar]
+                         ) -> dict[str, Scalar]:
+    """Euler angles (JSBSim's heading in [0, 2 pi)), and the NED velocity and flight path
+    of the body velocity ``uvw`` [ft/s] (no wind: the air-relative one), from
+    ``inp.attitude`` (``attitude/*``, ``flight-path/*``, ``velocities/v-*-fps``)."""
     deg = 180.0 / math.pi
-    phi, theta = inp.attitude[0], inp.attitude[1]
-    props: dict[str, Scalar] = {"attitude/roll-rad": phi, "attitude/pitch-rad": theta}
-    for name, angle in (("phi", phi), ("theta", theta)):
+    phi, theta, psi = inp.attitude
+    heading = bk.where(psi < 0, psi + 2 * math.pi, psi)
+    props: dict[str, Scalar] = {"attitude/roll-rad": phi, "attitude/pitch-rad": theta,
+                                "attitude/heading-true-rad": heading}
+    for name, angle in (("phi", phi), ("theta", theta), ("psi", heading)):
         props[f"attitude/{name}-rad"] = angle
         props[f"attitude/{name}-deg"] = angle * deg
-    u = vt * bk.cos(inp.alpha) * bk.cos(inp.beta)
-    v, w = vt * bk.sin(inp.beta), vt * bk.sin(inp.alpha) * bk.cos(inp.beta)
-    down = (-bk.sin(theta) * u + bk.sin(phi) * bk.cos(theta) * v
-            + bk.cos(phi) * bk.cos(theta) * w)
-    gamma = bk.atan2(-down, bk.sqrt(vt * vt - down * down))
-    props.update({"velocities/v-down-fps": down, "flight-path/gamma-rad": gamma,
+    ned = bk.matvec(bk.transpose(dcm_from_euler(phi, theta, psi)), bk.vector(*uvw))
+    north, east, down = (bk.component(ned, i) for i in range(3))
+    gamma = bk.atan2(-down, bk.sqrt(north * north + east * east))
+    props.update({"velocities/v-north-fps": north, "velocities/v-east-fps": east,
+                  "velocities/v-down-fps": down, "flight-path/gamma-rad": gamma,
                   "flight-path/gamma-deg": gamma * deg})
     return props
 
