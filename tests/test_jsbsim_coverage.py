@@ -19,7 +19,7 @@ from test_jsbsim_import import _sandbox
 from symfd.aircraft import Aircraft, load_aircraft
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
-from symfd.jsbsim import UnsupportedConstructError, import_jsbsim
+from symfd.jsbsim import JSBSimImport, UnsupportedConstructError, import_jsbsim
 from symfd.jsbsim.aero import FT, SLUG
 
 jsbsim = pytest.importorskip("jsbsim")
@@ -67,6 +67,13 @@ def _set_surfaces(fdm, aircraft, seed: int = 0) -> None:
         mag = "fcs/mag-" + prop[len("fcs/"):]
         if mag in aircraft.aero.control_properties:
             fdm[mag] = abs(value)
+
+
+def _surfaces(xml: Path) -> JSBSimImport:
+    """The import of ``xml`` with its surface positions as the controls: what these tests
+    compare (JSBSim runs the same files without flight-control elements, or they have none
+    of their own)."""
+    return import_jsbsim(xml)
 
 
 def _load(tmp, name: str):
@@ -130,7 +137,7 @@ def test_point_mass_shapes_and_own_inertia_equal_jsbsim(tmp_path):
     JSBSim's inertia/* (to its lb->slug constant, 1e-7)."""
     xml = _write(tmp_path, "shapes", _SHAPES)
     mass, ref = _jsbsim_inertia(_load(tmp_path, "shapes"))
-    aircraft = load_aircraft(xml)
+    aircraft = _surfaces(xml).aircraft
     assert aircraft.mass == pytest.approx(mass, rel=1e-7)
     np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
 
@@ -153,17 +160,17 @@ def test_unknown_point_mass_shape_refused(tmp_path):
     xml = _write(tmp_path, "cone", _SHAPES.replace('shape="ball"', 'shape="cone"'))
     with pytest.raises(AircraftError, match=r"cone\.xml:\d+: <form shape='cone'>: "
                                             r"expected one of \['tube'"):
-        load_aircraft(xml)
+        _surfaces(xml)
 
 
-@pytest.mark.parametrize("name", ["787-8", "c310", "global5000"])
+@pytest.mark.parametrize("name", ["787-8", "c310", "MD11"])
 def test_triangle_violating_inertia_imported_as_jsbsim_uses_it(tmp_path, name):
     """Inertias violating the triangle inequality (positive definite) import with the
     violated inequality recorded, equal to JSBSim's own tensor, and the flag on the
     Aircraft that waives the check explicitly."""
     xml = _sandbox(name, tmp_path)
     mass, ref = _jsbsim_inertia(_load(tmp_path, name))
-    imported = import_jsbsim(xml)
+    imported = _surfaces(xml)
     aircraft = imported.aircraft
     assert aircraft.triangle_inequality is False
     np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
@@ -196,7 +203,7 @@ def test_non_positive_definite_jsbsim_inertia_refused(tmp_path):
         '<ixz unit="SLUG*FT2">20</ixz>', '<ixz unit="SLUG*FT2">1500</ixz>'))
     with pytest.raises(AircraftError, match=r"shapes\.xml:\d+: <mass_balance> inertia: "
                                             r"expected a positive definite tensor, got "):
-        load_aircraft(xml)
+        _surfaces(xml)
 
 
 def test_triangle_flag_survives_the_toml_round_trip(tmp_path, capsys):
@@ -225,7 +232,7 @@ def test_section_files_as_jsbsim_loads_them(tmp_path):
     xml = _sandbox("F450", tmp_path)
     fdm = _load(tmp_path, "F450")
     mass, ref = _jsbsim_inertia(fdm)
-    aircraft = import_jsbsim(xml).aircraft
+    aircraft = _surfaces(xml).aircraft
     g = fdm.get_property_value
     area = aircraft.geometry.S
     assert area == pytest.approx(g("metrics/Sw-sqft") * FT**2, rel=1e-7)
@@ -269,7 +276,7 @@ def test_moment_reads_a_named_force_axis_function(tmp_path):
     """A ROLL function reading two LIFT axis functions by name (the Short S.23's
     asymmetric flaps): L = 12 * 0.8 qS (dR - dL), in JSBSim the force axes run first."""
     xml = _write(tmp_path, "flaps", _AXIS_READS)
-    aircraft = load_aircraft(xml)
+    aircraft = _surfaces(xml).aircraft
     qbar, d_r, d_l = 3000.0, 0.2, 0.05
     inp = aircraft.complete_input(AeroInput(
         airspeed=70.0, alpha=0.0, beta=0.0, p=0.0, q=0.0, r=0.0, mach=0.2, density=1.2,
@@ -354,7 +361,7 @@ FORMS = [("flat", "euler"), ("flat", "quaternion"), ("flat", "dcm"), ("rotating"
 
 @pytest.fixture(scope="module")
 def attitude_aircraft(tmp_path_factory):
-    return load_aircraft(_write(tmp_path_factory.mktemp("att"), "attitude", _ATTITUDE))
+    return _surfaces(_write(tmp_path_factory.mktemp("att"), "attitude", _ATTITUDE)).aircraft
 
 
 @pytest.mark.parametrize("earth, attitude", FORMS)
@@ -401,7 +408,7 @@ def test_calibrated_airspeed_equals_jsbsim(tmp_path, mach):
     assert rho * a**2 / 1.4 / PSF == pytest.approx(g("atmosphere/P-psf"), rel=1e-12)
     vc = calibrated_airspeed_fps(g("velocities/mach"), g("atmosphere/P-psf"))
     assert vc == pytest.approx(g("velocities/vc-fps"), rel=1e-12)
-    aircraft = load_aircraft(tmp_path / "aircraft" / "shapes" / "shapes.xml")
+    aircraft = _surfaces(tmp_path / "aircraft" / "shapes" / "shapes.xml").aircraft
     props = aircraft.aero.properties(_symfd_input(fdm, aircraft)[0])
     for name in ("velocities/vc-kts", "velocities/ve-kts", "velocities/ve-fps", "aero/Re"):
         assert props[name] == pytest.approx(g(name), rel=1e-9)
@@ -423,7 +430,7 @@ def test_flight_path_properties_equal_jsbsim(tmp_path, psi):
         fdm[f"ic/{key}"] = value
     fdm.run_ic()
     g = fdm.get_property_value
-    aircraft = load_aircraft(xml)
+    aircraft = _surfaces(xml).aircraft
     inp, _ = _symfd_input(fdm, aircraft)
     inp = replace(inp, attitude=(g("attitude/phi-rad"), g("attitude/theta-rad"),
                                  g("attitude/psi-rad")))
@@ -448,7 +455,7 @@ def test_attitude_reading_aircraft_forces_equal_jsbsim(tmp_path, name, banked_ro
 
     xml = _bare(name, tmp_path)
     fdm = _load(tmp_path, name)
-    aircraft = import_jsbsim(xml).aircraft
+    aircraft = _surfaces(xml).aircraft
     _set_surfaces(fdm, aircraft)
     fdm["ic/phi-deg"] = 20.0
     fdm["ic/gamma-deg"] = 4.0
@@ -478,7 +485,7 @@ def test_rocket_grains_and_stage_shapes_equal_jsbsim(tmp_path):
     inertia/* (to its lb->slug constant, 1e-7)."""
     xml = _sandbox("J246", tmp_path)
     mass, ref = _jsbsim_inertia(_load(tmp_path, "J246"))
-    aircraft = import_jsbsim(xml).aircraft
+    aircraft = _surfaces(xml).aircraft
     assert aircraft.mass == pytest.approx(mass, rel=1e-7)
     np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
 
@@ -503,7 +510,7 @@ def test_partly_burnt_grain_inertia_equals_jsbsim(tmp_path, kind):
                            " <ground_reactions/>" + _GRAIN.format(kind=kind, contents=1200))
     xml = _write(tmp_path, "shapes", text)
     mass, ref = _jsbsim_inertia(_load(tmp_path, "shapes"))
-    aircraft = load_aircraft(xml)
+    aircraft = _surfaces(xml).aircraft
     assert aircraft.mass == pytest.approx(mass, rel=1e-7)
     np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-7, atol=1e-7 * ref.max())
 
@@ -556,7 +563,7 @@ def test_propulsion_loads_read_by_aero_are_zero_without_propulsion(tmp_path):
 
     xml = _bare("pogo-jsbsim", tmp_path)
     fdm = _load(tmp_path, "pogo-jsbsim")
-    imported = import_jsbsim(xml)
+    imported = _surfaces(xml)
     _set_surfaces(fdm, imported.aircraft)
     _jsbsim_state(fdm, STATES["sideslip"], 150.0)
     g = fdm.get_property_value
