@@ -24,7 +24,6 @@ from symfd.jsbsim.aero import FT, SLUG
 
 jsbsim = pytest.importorskip("jsbsim")
 
-_IN = 0.0254
 
 
 def _jsbsim_inertia(fdm) -> tuple[float, np.ndarray]:
