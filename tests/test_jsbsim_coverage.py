@@ -25,7 +25,6 @@ from symfd.jsbsim.aero import FT, SLUG
 jsbsim = pytest.importorskip("jsbsim")
 
 
-
 def _jsbsim_inertia(fdm) -> tuple[float, np.ndarray]:
     """JSBSim's mass [kg] and inertia tensor about the c.g. [kg m^2] (``inertia/*``;
     ixy and iyz are the negated tensor entries, ixz the entry itself)."""
