@@ -27,8 +27,9 @@ controls and settings), from the file's constants and from the other
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
@@ -40,8 +41,9 @@ from symfd.backend import Scalar
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "air_properties",
-           "calibrated_airspeed_fps", "reynolds_number"]
+__all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "LazyProperties",
+           "air_properties", "calibrated_airspeed_fps", "derived_air_properties",
+           "reynolds_number"]
 
 FT = 0.3048
 """1 ft [m]."""
@@ -130,15 +132,11 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     inertial space (no wind, non-rotating Earth); ``aero/alphadot-rad_sec`` and
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
-    reference point's height above the c.g. neglected). The static pressure is
-    ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere), the calibrated
-    airspeed JSBSim's (:func:`calibrated_airspeed_fps`), the equivalent airspeed
-    ``sqrt(2 qbar / rho_SL)`` and the Reynolds number :func:`reynolds_number`; the
-    body velocity relative to the Earth (``velocities/u-fps`` ...) is the air-relative one
-    (no wind). The Euler angles (``attitude/phi-rad``, ``attitude/roll-rad``, ...,
-    ``attitude/heading-true-rad`` in JSBSim's [0, 2 pi)), the NED velocity and the flight
-    path (``velocities/v-north-fps``, ``flight-path/gamma-rad``, ...) come from
-    ``inp.attitude`` when the model form gives one.
+    reference point's height above the c.g. neglected); the body velocity relative to
+    the Earth (``velocities/u-fps`` ...) is the air-relative one (no wind). The Euler
+    angles (``attitude/phi-rad``, ``attitude/roll-rad``, ..., ``attitude/heading-true-rad``
+    in JSBSim's [0, 2 pi)) are those of ``inp.attitude`` when the model form gives one.
+    Costlier air data are :func:`derived_air_properties`.
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -162,20 +160,10 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
         "atmosphere/a-fps": inp.speed_of_sound / FT,
         "velocities/vt-kts": inp.airspeed / KT,
     }
-    pressure = inp.density * inp.speed_of_sound**2 / GAMMA_AIR / PSF  # ideal gas
-    vc = calibrated_airspeed_fps(inp.mach, pressure)
-    ve = bk.sqrt(2 * qbar / SEA_LEVEL_DENSITY)
-    props["aero/Re"] = reynolds_number(vt, props["atmosphere/a-fps"],
-                                       props["atmosphere/rho-slugs_ft3"], cbar_ft)
-    props.update({"atmosphere/P-psf": pressure, "velocities/vc-fps": vc,
-                  "velocities/vc-kts": vc * FT / KT, "velocities/ve-fps": ve,
-                  "velocities/ve-kts": ve * FT / KT})
-    uvw = (props["velocities/u-aero-fps"], props["velocities/v-aero-fps"],
-           props["velocities/w-aero-fps"])
-    props.update(zip(("velocities/u-fps", "velocities/v-fps", "velocities/w-fps"), uvw,
-                     strict=True))
+    for axis in "uvw":
+        props[f"velocities/{axis}-fps"] = props[f"velocities/{axis}-aero-fps"]
     if inp.attitude is not None:
-        props.update(_attitude_properties(inp, uvw))
+        props.update(_attitude_properties(inp))
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):
         for kind in ("aero-rad_sec", "rad_sec"):
             props[f"velocities/{axis}-{kind}"] = rate
@@ -183,11 +171,8 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     return props
 
 
-def _attitude_properties(inp: AeroInput, uvw: tuple[Scalar, Scalar, Scalar]
-                         ) -> dict[str, Scalar]:
-    """Euler angles (JSBSim's heading in [0, 2 pi)), and the NED velocity and flight path
-    of the body velocity ``uvw`` [ft/s] (no wind: the air-relative one), from
-    ``inp.attitude`` (``attitude/*``, ``flight-path/*``, ``velocities/v-*-fps``)."""
+def _attitude_properties(inp: AeroInput) -> dict[str, Scalar]:
+    """The Euler angles of ``inp.attitude`` (JSBSim's heading in [0, 2 pi))."""
     deg = 180.0 / math.pi
     phi, theta, psi = inp.attitude
     heading = bk.where(psi < 0, psi + 2 * math.pi, psi)
@@ -196,13 +181,71 @@ def _attitude_properties(inp: AeroInput, uvw: tuple[Scalar, Scalar, Scalar]
     for name, angle in (("phi", phi), ("theta", theta), ("psi", heading)):
         props[f"attitude/{name}-rad"] = angle
         props[f"attitude/{name}-deg"] = angle * deg
-    ned = bk.matvec(bk.transpose(dcm_from_euler(phi, theta, psi)), bk.vector(*uvw))
+    return props
+
+
+def _flight_path(inp: AeroInput) -> tuple[Scalar, ...]:
+    """``(v_north, v_east, v_down [ft/s], gamma [rad], gamma [deg])`` of the air-relative
+    velocity (no wind: the Earth-relative one) rotated by ``inp.attitude``."""
+    vt = inp.airspeed / FT
+    uvw = bk.vector(vt * bk.cos(inp.alpha) * bk.cos(inp.beta), vt * bk.sin(inp.beta),
+                    vt * bk.sin(inp.alpha) * bk.cos(inp.beta))
+    ned = bk.matvec(bk.transpose(dcm_from_euler(*inp.attitude)), uvw)
     north, east, down = (bk.component(ned, i) for i in range(3))
     gamma = bk.atan2(-down, bk.sqrt(north * north + east * east))
-    props.update({"velocities/v-north-fps": north, "velocities/v-east-fps": east,
-                  "velocities/v-down-fps": down, "flight-path/gamma-rad": gamma,
-                  "flight-path/gamma-deg": gamma * deg})
-    return props
+    return north, east, down, gamma, gamma * 180.0 / math.pi
+
+
+def derived_air_properties(inp: AeroInput, cbar_ft: float
+                           ) -> dict[str, Callable[[], Scalar]]:
+    """Air data computed only when a function reads them, in JSBSim's units: the static
+    pressure ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere), the calibrated
+    airspeed (:func:`calibrated_airspeed_fps`), the equivalent airspeed ``sqrt(2 qbar /
+    rho_SL)``, the Reynolds number (:func:`reynolds_number`) and, when the model form gives
+    ``inp.attitude``, the NED velocity and flight path (``velocities/v-north-fps``,
+    ``flight-path/gamma-rad``, ...; no wind)."""
+    vt, qbar = inp.airspeed / FT, inp.qbar / PSF
+    rho, a = inp.density / (SLUG / FT**3), inp.speed_of_sound / FT
+
+    def pressure() -> Scalar:
+        return rho * a * a / GAMMA_AIR
+
+    def vc() -> Scalar:
+        return calibrated_airspeed_fps(inp.mach, pressure())
+
+    def ve() -> Scalar:
+        return bk.sqrt(2 * qbar / SEA_LEVEL_DENSITY)
+
+    out: dict[str, Callable[[], Scalar]] = {
+        "atmosphere/P-psf": pressure, "velocities/vc-fps": vc,
+        "velocities/vc-kts": lambda: vc() * FT / KT, "velocities/ve-fps": ve,
+        "velocities/ve-kts": lambda: ve() * FT / KT,
+        "aero/Re": lambda: reynolds_number(vt, a, rho, cbar_ft)}
+    if inp.attitude is not None:
+        path = functools.cache(lambda: _flight_path(inp))
+        names = ("velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps",
+                 "flight-path/gamma-rad", "flight-path/gamma-deg")
+        out.update({name: (lambda k=k: path()[k]) for k, name in enumerate(names)})
+    return out
+
+
+class LazyProperties(dict[str, Scalar]):
+    """Property values by name, some computed on their first read (``lazy``: name ->
+    function), so that costly air data cost nothing unless a function reads them."""
+
+    def __init__(self, values: Mapping[str, Scalar],
+                 lazy: Mapping[str, Callable[[], Scalar]]) -> None:
+        super().__init__(values)
+        self.lazy = lazy
+
+    def __contains__(self, name: object) -> bool:
+        return dict.__contains__(self, name) or name in self.lazy
+
+    def __missing__(self, name: str) -> Scalar:
+        if name not in self.lazy:
+            raise KeyError(name)
+        value = self[name] = self.lazy[name]()
+        return value
 
 
 class JSBSimAero:
@@ -244,7 +287,7 @@ class JSBSimAero:
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties known before any function runs (air data, controls, settings)."""
-        props: dict[str, Scalar] = dict(self.constants)
+        props = LazyProperties(self.constants, derived_air_properties(inp, self.cbar_ft))
         props.update(air_properties(inp, self.b_ft, self.cbar_ft))
         props["aero/qbar-area"] = props["aero/qbar-psf"] * self.area_ft2
         props["aero/alpha-wing-rad"] = inp.alpha + self.constants.get("metrics/iw-rad", 0.0)
