@@ -67,8 +67,9 @@ def _set_surfaces(fdm, aircraft, seed: int = 0) -> None:
             fdm[mag] = abs(value)
 
 
-def _surfaces(xml: Path) -> JSBSimImport:
-    """The import of ``xml`` with its surface positions as the controls: what these tests
+def _surfaces(xml: Path | str) -> JSBSimImport:
+    """The import of ``xml`` (a path or ``jsbsim:NAME``) with its surface positions as the
+    controls: what these tests
     compare (JSBSim runs the same files without flight-control elements, or they have none
     of their own)."""
     return import_jsbsim(xml)
@@ -291,7 +292,7 @@ def test_aero_throttle_is_the_engines_throttle():
     """The OV10's propeller drag reads fcs/throttle-pos-norm, the turbines' throttle: one
     control; its drag at throttle 0 exceeds that at throttle 1 by the file's
     0.07 qbar S (table 0.07 at 0, 0 from 0.05)."""
-    aircraft = load_aircraft("jsbsim:OV10")
+    aircraft = _surfaces("jsbsim:OV10").aircraft
     assert "throttle_pos_norm" not in aircraft.control_names
     alpha, qbar = 0.05, 4000.0
     drags = []
