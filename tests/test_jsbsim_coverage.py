@@ -69,9 +69,8 @@ def _set_surfaces(fdm, aircraft, seed: int = 0) -> None:
 
 def _surfaces(xml: Path | str) -> JSBSimImport:
     """The import of ``xml`` (a path or ``jsbsim:NAME``) with its surface positions as the
-    controls: what these tests
-    compare (JSBSim runs the same files without flight-control elements, or they have none
-    of their own)."""
+    controls: what these tests compare (JSBSim runs the same files without flight-control
+    elements, or they have none of their own)."""
     return import_jsbsim(xml)
 
 
