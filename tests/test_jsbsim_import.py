@@ -164,7 +164,8 @@ def test_unknown_shipped_name():
 
 def _reference_trim(aircraft):
     """Trim at the reference condition (1000 m, the speed of C_L = 0.5): level with
-    thrust, else a glide."""
+    thrust, else a glide; the bank is free for an aircraft without both a roll and a yaw
+    effector (one lateral control cannot hold both moments at zero bank)."""
     from symfd.eom import build_model
     from symfd.trim import trim
 
@@ -172,9 +173,11 @@ def _reference_trim(aircraft):
     speed = math.sqrt(2 * aircraft.mass * 9.80665 / (1.11166 * aircraft.geometry.S * 0.5))
     assert ref["altitude"] == 1000.0 and ref["airspeed"] == pytest.approx(speed, rel=1e-5)
     model = build_model(aircraft)
+    bank = [] if {"roll", "yaw"} <= {c.role for c in aircraft.controls} else ["phi"]
     if aircraft.propulsion is not None:
-        return trim(model, altitude=1000.0, airspeed=speed)
-    return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb", free=["gamma"])
+        return trim(model, altitude=1000.0, airspeed=speed, free=bank)
+    return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
+                free=["gamma", *bank])
 
 
 def test_coverage_of_shipped_aircraft(capsys):
@@ -201,7 +204,8 @@ def test_coverage_of_shipped_aircraft(capsys):
             assert result.max_residual < 1e-8
             rows["trimmed"].append(name)
         except SymfdError as exc:
-            rows["loaded"].append(f"{name} ({str(exc).split(';')[0][:60]})")
+            why = "no controls" if not aircraft.controls else str(exc).split(";")[0][:60]
+            rows["loaded"].append(f"{name} ({why})")
     with capsys.disabled():
         print("\nJSBSim coverage: " + ", ".join(f"{k} {len(v)}" for k, v in rows.items()))
         for key, names in rows.items():
@@ -227,10 +231,11 @@ def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):
     assert main(["import-jsbsim", "jsbsim:c172x"]) == 0
     out = capsys.readouterr().out
     assert "alphadot" in out and "stall_hyst_norm" in out and "elevator_cmd_norm" in out
-    assert main(["import-jsbsim", "jsbsim:Camel"]) == 2
+    assert main(["import-jsbsim", "jsbsim:weather-balloon"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert re.search(r"Camel\.xml:\d+: unsupported JSBSim construct <pointmass>", err)
+    assert re.search(r"weather-balloon\.xml:\d+: unsupported JSBSim construct "
+                     r"<buoyant_forces>", err)
 
 
 @pytest.fixture(scope="module", params=["737", "A320"])

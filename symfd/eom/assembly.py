@@ -205,7 +205,8 @@ def assemble(aircraft: Any, earth: EarthModel, form: AttitudeForm | None = None,
     ctx = _context(xs, us, ps, atmosphere, form)
     air = earth.air_state(ctx)
     signals = Signals({v.name: xs[v.name] for v in extension.states}, us, ps, air)
-    loads = _loads(aircraft, air, ctx.omega, us, settings, extension, signals)
+    attitude = tuple(form.euler(ctx.x_att)) if form is not None else None
+    loads = _loads(aircraft, air, ctx.omega, us, settings, extension, signals, attitude)
     physics = earth.dynamics(ctx, air, loads)
 
     xdot = ca.vertcat(physics.rates, *_rigid_body_rates(ctx, ps, loads, physics),
@@ -225,7 +226,8 @@ def assemble(aircraft: Any, earth: EarthModel, form: AttitudeForm | None = None,
                  aircraft=aircraft,
                  form=ModelForm(earth=earth.name, attitude=form, atmosphere=atmosphere,
                                 gravity=earth.gravity_model(), settings=settings),
-                 checks=_checks(states, parameters, form, air_fun, atmosphere))
+                 checks=_checks(states, parameters, form, air_fun, atmosphere,
+                                aircraft.triangle_inequality))
 
 
 def _form_symbols(form: AttitudeForm) -> dict[str, Any]:
@@ -255,7 +257,8 @@ def _context(xs: dict[str, Any], us: dict[str, Any], ps: dict[str, Any],
 
 
 def _loads(aircraft: Any, air: AirState, omega: Any, inputs: Mapping[str, Any],
-           settings: dict[str, float], extension: Extension, signals: Signals) -> BodyLoads:
+           settings: dict[str, float], extension: Extension, signals: Signals,
+           attitude: tuple[Any, Any, Any] | None) -> BodyLoads:
     controls = {n: inputs[n] for n in aircraft.control_names}
     if extension.controls is not None:
         replaced = dict(extension.controls(signals))
@@ -265,7 +268,7 @@ def _loads(aircraft: Any, air: AirState, omega: Any, inputs: Mapping[str, Any],
                              f"names among {', '.join(controls)}")
         controls.update(replaced)
     loads = body_loads(aircraft, air, omega, controls, settings,
-                       common.cg_of(signals.parameters, aircraft), signals.states)
+                       common.cg_of(signals.parameters, aircraft), signals.states, attitude)
     return extension.loads(loads, signals) if extension.loads is not None else loads
 
 
@@ -289,11 +292,11 @@ def _rigid_body_rates(ctx: Context, ps: dict[str, Any], loads: BodyLoads,
 
 
 def _checks(states: VariableSet, parameters: VariableSet, form: AttitudeForm | None,
-            air_fun: ca.Function, atmosphere: Atmosphere
+            air_fun: ca.Function, atmosphere: Atmosphere, triangle: bool = True
             ) -> tuple[Callable[[np.ndarray, np.ndarray, np.ndarray], None], ...]:
     checks = [common.air_check(air_fun, atmosphere)]
     if form is not None:
-        checks.insert(0, common.mass_check(parameters))
+        checks.insert(0, common.mass_check(parameters, triangle))
     if isinstance(form, EulerForm):
         checks.append(common.euler_check(states.index("theta")))
     return tuple(checks)

@@ -27,20 +27,24 @@ controls and settings), from the file's constants and from the other
 
 from __future__ import annotations
 
+import functools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput, AeroOutput
+from symfd.attitude import dcm_from_euler
 from symfd.backend import Scalar
 from symfd.jsbsim.fcs import FlightControl, Trace
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "air_properties"]
+__all__ = ["FT", "LBF", "SLUG", "AxisFunctions", "JSBSimAero", "LazyProperties",
+           "air_properties", "calibrated_airspeed_fps", "derived_air_properties",
+           "reynolds_number"]
 
 FT = 0.3048
 """1 ft [m]."""
@@ -54,6 +58,63 @@ KT = 1852.0 / 3600.0
 """1 kt [m/s]."""
 
 CL_SQUARED = "aero/cl-squared"
+
+GAMMA_AIR = 1.4
+"""Ratio of specific heats of air (JSBSim's ``SHRatio``)."""
+SEA_LEVEL_PRESSURE_PSF = 2116.228
+"""JSBSim's standard-day sea-level pressure [lbf/ft^2]."""
+_R_T0 = 8.31432 / 28.9645e-3 * 288.15 / FT**2
+"""JSBSim's R* / M_air times its standard-day sea-level temperature [ft^2/s^2]."""
+SEA_LEVEL_SOUND_SPEED_FPS = math.sqrt(GAMMA_AIR * _R_T0)
+"""JSBSim's standard-day sea-level speed of sound, sqrt(SHRatio R* / M_air T0) [ft/s]."""
+SEA_LEVEL_DENSITY = SEA_LEVEL_PRESSURE_PSF / _R_T0
+"""JSBSim's standard-day sea-level density ``StdDaySLdensity`` [slug/ft^3]."""
+_R_AIR = _R_T0 / 518.67
+"""JSBSim's gas constant of air ``Reng0`` [ft^2/(s^2 degR)]."""
+
+
+def reynolds_number(vt_fps: Scalar, a_fps: Scalar, rho: Scalar, cbar_ft: float) -> Scalar:
+    """JSBSim's ``aero/Re``: ``V cbar / nu``, the kinematic viscosity ``nu = mu / rho`` from
+    Sutherland's law ``mu = 2.26969e-8 T^1.5 / (198.72 + T)`` at the temperature
+    ``T = a^2 / (1.4 R)`` [degR] (``FGAtmosphere``, ``FGAuxiliary``)."""
+    temperature = a_fps * a_fps / (GAMMA_AIR * _R_AIR)
+    viscosity = 2.269690e-08 * bk.power(temperature, 1.5) / (198.72 + temperature)
+    return vt_fps * cbar_ft * rho / viscosity
+
+
+def _impact_pressure(mach: Scalar, pressure: Scalar) -> Scalar:
+    """Pitot total minus static pressure (``FGAuxiliary::PitotTotalPressure``):
+    isentropic below Mach 1, Rayleigh's normal-shock formula above."""
+    g = GAMMA_AIR
+    subsonic = pressure * bk.power(1 + (g - 1) / 2 * mach * mach, g / (g - 1))
+    m = bk.where(mach > 1, mach, 1.0)  # the supersonic branch, finite everywhere
+    coeff = (0.5 * (g + 1)) ** (g / (g - 1)) * ((g + 1) / (g - 1)) ** (1 / (g - 1))
+    supersonic = pressure * coeff * bk.power(m, 2 * g / (g - 1)) / bk.power(
+        2 * g / (g - 1) * m * m - 1, 1 / (g - 1))
+    return bk.where(mach < 1, subsonic, supersonic) - pressure
+
+
+def _mach_from_impact_pressure(qc: Scalar, pressure: Scalar) -> Scalar:
+    """``FGAuxiliary::MachFromImpactPressure``: the isentropic inverse, refined above
+    Mach 1 by its ten fixed-point steps of the Rayleigh formula."""
+    g = GAMMA_AIR
+    a, b = 2 / (g - 1), (g - 1) / g
+    c, d = 2 / b, 1 / (g - 1)
+    coeff = (0.5 * (g + 1)) ** (-0.25 * c) * (0.5 * (g + 1) / g) ** (-0.5 * d)
+    ratio = qc / pressure + 1
+    mach = bk.sqrt(a * (bk.power(ratio, b) - 1))
+    m = mach
+    for _ in range(10):  # above Mach 1 the steps stay above 1; the clamp keeps the
+        m = bk.where(m > 1, m, 1.0)  # unused subsonic branch finite
+        m = coeff * bk.sqrt(ratio * bk.power(1 - 1 / (c * m * m), d))
+    return bk.where(mach > 1, m, mach)
+
+
+def calibrated_airspeed_fps(mach: Scalar, pressure_psf: Scalar) -> Scalar:
+    """JSBSim's calibrated airspeed ``velocities/vc-fps`` at Mach ``mach`` and static
+    pressure ``pressure_psf`` (``FGAuxiliary::VcalibratedFromMach``)."""
+    qc = _impact_pressure(mach, pressure_psf)
+    return SEA_LEVEL_SOUND_SPEED_FPS * _mach_from_impact_pressure(qc, SEA_LEVEL_PRESSURE_PSF)
 
 
 @dataclass(frozen=True)
@@ -72,7 +133,11 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     inertial space (no wind, non-rotating Earth); ``aero/alphadot-rad_sec`` and
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
-    reference point's height above the c.g. neglected).
+    reference point's height above the c.g. neglected); the body velocity relative to
+    the Earth (``velocities/u-fps`` ...) is the air-relative one (no wind). The Euler
+    angles (``attitude/phi-rad``, ``attitude/roll-rad``, ..., ``attitude/heading-true-rad``
+    in JSBSim's [0, 2 pi)) are those of ``inp.attitude`` when the model form gives one.
+    Costlier air data are :func:`derived_air_properties`.
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -96,11 +161,92 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
         "atmosphere/a-fps": inp.speed_of_sound / FT,
         "velocities/vt-kts": inp.airspeed / KT,
     }
+    for axis in "uvw":
+        props[f"velocities/{axis}-fps"] = props[f"velocities/{axis}-aero-fps"]
+    if inp.attitude is not None:
+        props.update(_attitude_properties(inp))
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):
         for kind in ("aero-rad_sec", "rad_sec"):
             props[f"velocities/{axis}-{kind}"] = rate
         props[f"velocities/{axis}-aero-deg_sec"] = rate * deg
     return props
+
+
+def _attitude_properties(inp: AeroInput) -> dict[str, Scalar]:
+    """The Euler angles of ``inp.attitude`` (JSBSim's heading in [0, 2 pi))."""
+    deg = 180.0 / math.pi
+    phi, theta, psi = inp.attitude
+    heading = bk.where(psi < 0, psi + 2 * math.pi, psi)
+    props: dict[str, Scalar] = {"attitude/roll-rad": phi, "attitude/pitch-rad": theta,
+                                "attitude/heading-true-rad": heading}
+    for name, angle in (("phi", phi), ("theta", theta), ("psi", heading)):
+        props[f"attitude/{name}-rad"] = angle
+        props[f"attitude/{name}-deg"] = angle * deg
+    return props
+
+
+def _flight_path(inp: AeroInput) -> tuple[Scalar, ...]:
+    """``(v_north, v_east, v_down [ft/s], gamma [rad], gamma [deg])`` of the air-relative
+    velocity (no wind: the Earth-relative one) rotated by ``inp.attitude``."""
+    vt = inp.airspeed / FT
+    uvw = bk.vector(vt * bk.cos(inp.alpha) * bk.cos(inp.beta), vt * bk.sin(inp.beta),
+                    vt * bk.sin(inp.alpha) * bk.cos(inp.beta))
+    ned = bk.matvec(bk.transpose(dcm_from_euler(*inp.attitude)), uvw)
+    north, east, down = (bk.component(ned, i) for i in range(3))
+    gamma = bk.atan2(-down, bk.sqrt(north * north + east * east))
+    return north, east, down, gamma, gamma * 180.0 / math.pi
+
+
+def derived_air_properties(inp: AeroInput, cbar_ft: float
+                           ) -> dict[str, Callable[[], Scalar]]:
+    """Air data computed only when a function reads them, in JSBSim's units: the static
+    pressure ``rho a^2 / 1.4`` (an ideal gas, as JSBSim's atmosphere), the calibrated
+    airspeed (:func:`calibrated_airspeed_fps`), the equivalent airspeed ``sqrt(2 qbar /
+    rho_SL)``, the Reynolds number (:func:`reynolds_number`) and, when the model form gives
+    ``inp.attitude``, the NED velocity and flight path (``velocities/v-north-fps``,
+    ``flight-path/gamma-rad``, ...; no wind)."""
+    vt, qbar = inp.airspeed / FT, inp.qbar / PSF
+    rho, a = inp.density / (SLUG / FT**3), inp.speed_of_sound / FT
+
+    def pressure() -> Scalar:
+        return rho * a * a / GAMMA_AIR
+
+    def vc() -> Scalar:
+        return calibrated_airspeed_fps(inp.mach, pressure())
+
+    def ve() -> Scalar:
+        return bk.sqrt(2 * qbar / SEA_LEVEL_DENSITY)
+
+    out: dict[str, Callable[[], Scalar]] = {
+        "atmosphere/P-psf": pressure, "velocities/vc-fps": vc,
+        "velocities/vc-kts": lambda: vc() * FT / KT, "velocities/ve-fps": ve,
+        "velocities/ve-kts": lambda: ve() * FT / KT,
+        "aero/Re": lambda: reynolds_number(vt, a, rho, cbar_ft)}
+    if inp.attitude is not None:
+        path = functools.cache(lambda: _flight_path(inp))
+        names = ("velocities/v-north-fps", "velocities/v-east-fps", "velocities/v-down-fps",
+                 "flight-path/gamma-rad", "flight-path/gamma-deg")
+        out.update({name: (lambda k=k: path()[k]) for k, name in enumerate(names)})
+    return out
+
+
+class LazyProperties(dict[str, Scalar]):
+    """Property values by name, some computed on their first read (``lazy``: name ->
+    function), so that costly air data cost nothing unless a function reads them."""
+
+    def __init__(self, values: Mapping[str, Scalar],
+                 lazy: Mapping[str, Callable[[], Scalar]]) -> None:
+        super().__init__(values)
+        self.lazy = lazy
+
+    def __contains__(self, name: object) -> bool:
+        return dict.__contains__(self, name) or name in self.lazy
+
+    def __missing__(self, name: str) -> Scalar:
+        if name not in self.lazy:
+            raise KeyError(name)
+        value = self[name] = self.lazy[name]()
+        return value
 
 
 class JSBSimAero:
@@ -145,7 +291,7 @@ class JSBSimAero:
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties known before any function runs (air data, controls, settings)."""
-        props: dict[str, Scalar] = dict(self.constants)
+        props = LazyProperties(self.constants, derived_air_properties(inp, self.cbar_ft))
         props.update(air_properties(inp, self.b_ft, self.cbar_ft))
         props["aero/qbar-area"] = props["aero/qbar-psf"] * self.area_ft2
         props["aero/alpha-wing-rad"] = inp.alpha + self.constants.get("metrics/iw-rad", 0.0)

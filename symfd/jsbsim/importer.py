@@ -46,6 +46,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,7 +55,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from symfd.aircraft import Aircraft, Control, Geometry, Setting
+from symfd.aircraft import Aircraft, Control, Geometry, Setting, inertia_problem
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
@@ -96,6 +97,18 @@ _DEFAULT_UNITS = {"mass": "LBS", "length": "FT", "area": "FT2", "inertia": "SLUG
 _SETTING_PROPERTIES = {"aero/stall-hyst-norm": "stall_hyst_norm",
                        "gear/gear-pos-norm": "gear_pos_norm"}
 """Properties with memory or configuration meaning, imported as settings (default 0)."""
+
+PROPULSION_LOADS = tuple(f"forces/fb{a}-prop-lbs" for a in "xyz") + tuple(
+    f"moments/{a}-prop-lbsft" for a in "lmn")
+"""JSBSim's propulsive force and moment, which some aerodynamics read (a roll moment
+countering the propeller torque): 0 when the propulsion is not imported (no thrust)."""
+
+WEIGHT = "inertia/weight-lbs"
+"""JSBSim's total weight [lb], read by some aerodynamics (hull and float tables)."""
+
+_THROTTLE_POSITION = re.compile(r"fcs/throttle-pos-norm(\[\d+\])?")
+"""The engines' throttle positions: with imported engines, the aerodynamics read the same
+``throttle`` control the engines do (e.g. propeller drag against throttle)."""
 
 _DEFAULT_LIMITS = {"rad": (-math.radians(30.0), math.radians(30.0)), "-": (-1.0, 1.0)}
 
@@ -193,47 +206,121 @@ def _point_inertia(mass: float, r_body: np.ndarray) -> np.ndarray:
     return mass * (float(r_body @ r_body) * np.eye(3) - np.outer(r_body, r_body))
 
 
+def _inertia_matrix(node: Node) -> np.ndarray:
+    """The ``ixx ... iyz`` children of ``node`` as a body-axis tensor [kg m^2] (absent: 0),
+    as JSBSim's ``ReadInertiaMatrix``: the products are negated (``I = [[ixx, -ixy,
+    ixz], ...]``, the structural frame's y and z flipped) unless the element says
+    ``negated_crossproduct_inertia="false"``."""
+    j = {k: _quantity(node.find(k), "inertia", node.where, 0.0)
+         for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+    sign = 1.0 if node.attrib.get("negated_crossproduct_inertia", "true") != "false" else -1.0
+    return np.array([[j["ixx"], -sign * j["ixy"], sign * j["ixz"]],
+                     [-sign * j["ixy"], j["iyy"], -sign * j["iyz"]],
+                     [sign * j["ixz"], -sign * j["iyz"], j["izz"]]])
+
+
+_SHAPES = {"tube": (1.0, 6.0), "cylinder": (0.5, 3.0), "sphere": (2 / 3, None),
+           "ball": (0.4, None)}
+"""``<form shape>`` -> (k, c): I_xx = k m r^2 and, for a body of revolution about x of
+length L, I_yy = I_zz = m (c r^2 + L^2) / 12 (thin tube, solid cylinder); spheres (thin
+shell) and balls (solid) have k m r^2 about every axis (``FGMassBalance::PointMass``)."""
+
+
+def _own_inertia(pm: Node, mass: float) -> np.ndarray:
+    """A point mass's inertia about its own c.g. [kg m^2]: its ``<form>`` shape, else its
+    own ``ixx ... iyz`` (0 if none), as ``FGMassBalance::AddPointMass``."""
+    form = pm.find("form")
+    if form is None:
+        return _inertia_matrix(pm)
+    shape = form.attrib.get("shape", "")
+    if shape not in _SHAPES:
+        raise AircraftError(f"{form.where}: <form shape={shape!r}>: expected one of "
+                            f"{list(_SHAPES)}")
+    k, c = _SHAPES[shape]
+    radius = _quantity(form.find("radius"), "length", form.where, 0.0)
+    length = _quantity(form.find("length"), "length", form.where, 0.0)
+    axial = k * mass * radius**2
+    across = axial if c is None else mass * (c * radius**2 + length**2) / 12.0
+    return np.diag([axial, across, across])
+
+
+def _base_cg(mb: Node, empty: float) -> np.ndarray:
+    """The empty c.g. (``<location name="CG">``, else the first ``<location>``); the
+    origin when the empty weight is 0 (JSBSim's default, nothing to locate)."""
+    locations = mb.findall("location")
+    named = [loc for loc in locations if loc.attrib.get("name") == "CG"]
+    if not (named or locations) and empty == 0.0:
+        return np.zeros(3)
+    return _location((named or locations or [None])[0], mb.where)
+
+
 def mass_balance(root: Node, propulsion: Node | None) -> tuple[float, np.ndarray, np.ndarray]:
-    """``(mass [kg], c.g. in the structural frame [m], inertia about the c.g. [kg m^2])``."""
+    """``(mass [kg], c.g. in the structural frame [m], inertia about the c.g. [kg m^2])``.
+
+    As ``FGMassBalance``: the empty inertia (:func:`_inertia_matrix`), plus the
+    parallel-axis terms of the empty mass (``emptywt``, default 0), of every point mass
+    and of every tank content about the total c.g., plus each point mass's own inertia
+    (:func:`_own_inertia`) and each tank content's.
+    """
     mb = root.find("mass_balance")
     if mb is None:
         raise AircraftError(f"{root.where}: missing <mass_balance>; expected one")
-    where = mb.where
-    j = {k: _quantity(mb.find(k), "inertia", where, 0.0)
-         for k in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
-    sign = 1.0 if mb.attrib.get("negated_crossproduct_inertia", "true") != "false" else -1.0
-    base = np.array([[j["ixx"], -sign * j["ixy"], sign * j["ixz"]],
-                     [-sign * j["ixy"], j["iyy"], -sign * j["iyz"]],
-                     [sign * j["ixz"], -sign * j["iyz"], j["izz"]]])
-    empty = _quantity(mb.find("emptywt"), "mass", where)
-    items = [(empty, _location(mb.find("location"), where))]
+    base = _inertia_matrix(mb)
+    empty = _quantity(mb.find("emptywt"), "mass", mb.where, 0.0)
+    items = [(empty, _base_cg(mb, empty))]
+    own = np.zeros((3, 3))
     for pm in mb.findall("pointmass"):
-        if pm.find("form") is not None:
-            raise UnsupportedConstructError("<pointmass> with <form> (own inertia)", pm.where)
-        items.append((_quantity(pm.find("weight"), "mass", pm.where), _location(
-            pm.find("location"), pm.where)))
-    own = 0.0
+        weight = _quantity(pm.find("weight"), "mass", pm.where)
+        items.append((weight, _location(pm.find("location"), pm.where)))
+        own = own + _own_inertia(pm, weight)
     for tank in (propulsion.findall("tank") if propulsion is not None else []):
         contents, where, own_tank = _tank(tank)
         if contents > 0:
             items.append((contents, where))
-            own += own_tank
+            own = own + own_tank
     mass = sum(m for m, _ in items)
+    if not mass > 0:
+        raise AircraftError(f"{mb.where}: <mass_balance>: expected a positive total of "
+                            f"empty weight, point masses and tank contents, got {mass!r} kg")
     cg = sum(m * r for m, r in items) / mass
     inertia = base + sum(_point_inertia(m, _to_body(r - cg)) for m, r in items)
-    return mass, cg, inertia + own * np.eye(3)
+    return mass, cg, inertia + own
 
 
-def _tank(tank: Node) -> tuple[float, np.ndarray, float]:
-    """``(contents [kg], location [m], own moment of inertia [kg m^2])`` of a liquid tank.
+def _grain_inertia(tank: Node, contents: float, radius: float) -> np.ndarray:
+    """The own inertia [kg m^2] of a solid-propellant grain (``<grain_config>``), as
+    ``FGTank::CalculateInertias``: a cylinder about the body x axis burning from its bore
+    (``CYLINDRICAL``: the bore widens with the burnt fraction) or from its end
+    (``ENDBURNING``: it shortens), ``I_xx = m (R^2 + r^2) / 2``, ``I_yy = I_zz = m (3 (R^2
+    + r^2) + L^2) / 12``."""
+    grain = tank.find("grain_config")
+    kind = grain.attrib.get("type", "")
+    if kind not in ("CYLINDRICAL", "ENDBURNING"):
+        raise UnsupportedConstructError(f"<grain_config type={kind!r}>", grain.where)
+    fill = contents / _quantity(tank.find("capacity"), "mass", tank.where)
+    length = _quantity(grain.find("length"), "length", grain.where, 0.0)
+    bore = 0.0
+    if kind == "CYLINDRICAL":
+        bore = _quantity(grain.find("bore_diameter"), "length", grain.where, 0.0) / 2
+        if not bore < radius:
+            raise AircraftError(f"{grain.where}: <bore_diameter>: expected less than the "
+                                f"grain's diameter {2 * radius:.6g} m, got {2 * bore:.6g} m")
+        bore = math.sqrt(radius**2 - fill * (radius**2 - bore**2))
+    else:
+        length = fill * length
+    squares = radius**2 + bore**2
+    across = contents * (3 * squares + length**2) / 12
+    return np.diag([contents * squares / 2, across, across])
+
+
+def _tank(tank: Node) -> tuple[float, np.ndarray, np.ndarray]:
+    """``(contents [kg], location [m], own inertia tensor [kg m^2])`` of a tank.
 
     As ``FGTank``: the location moves from ``drain_location`` to ``location`` with
-    the fill ratio, and the contents are a sphere of the tank's radius,
-    ``0.4 k m R^2`` about each axis (``k`` the ``inertia_factor``, default 1).
+    the fill ratio; liquid contents are a sphere of the tank's radius, ``0.4 k m R^2``
+    about each axis (``k`` the ``inertia_factor``, default 1); solid propellant is its
+    grain (:func:`_grain_inertia`).
     """
-    if tank.find("grain_config") is not None:
-        raise UnsupportedConstructError("<tank> with <grain_config> (solid propellant)",
-                                        tank.where)
     contents = _quantity(tank.find("contents"), "mass", tank.where, 0.0)
     location = _location(tank.find("location"), tank.where)
     if tank.find("drain_location") is not None and contents > 0:
@@ -241,8 +328,10 @@ def _tank(tank: Node) -> tuple[float, np.ndarray, float]:
         drain = _location(tank.find("drain_location"), tank.where)
         location = drain + contents / capacity * (location - drain)
     radius = _quantity(tank.find("radius"), "length", tank.where, 0.0)
+    if tank.find("grain_config") is not None:
+        return contents, location, _grain_inertia(tank, contents, radius)
     factor = tank.find("inertia_factor").number() if tank.find("inertia_factor") else 1.0
-    return contents, location, 0.4 * factor * contents * radius**2
+    return contents, location, 0.4 * factor * contents * radius**2 * np.eye(3)
 
 
 def _metrics(root: Node) -> tuple[Geometry, dict[str, float], np.ndarray]:
@@ -276,6 +365,75 @@ def _declared_constants(root: Node) -> dict[str, float]:
                 raise AircraftError(f"{node.where}: <property value=...>: expected a number, "
                                     f"got {node.attrib['value']!r}") from None
     return out
+
+
+_SECTIONS = ("metrics", "mass_balance", "propulsion", "aerodynamics")
+"""Sections that may be in a file of their own (``<metrics file="Metrics.xml"/>``)."""
+
+
+def _include_sections(root: Node, folders: list[Path]) -> None:
+    """Replace each section with a ``file`` attribute by that file's document, as
+    ``FGModelLoader::Open`` does."""
+    for k, child in enumerate(root.children):
+        if child.tag in _SECTIONS and "file" in child.attrib:
+            doc = parse_xml(resolve_include(child.attrib["file"], folders, ".xml", child.where))
+            if doc.tag != child.tag:
+                raise AircraftError(f"{doc.where}: expected a <{child.tag}> document (included "
+                                    f"at {child.where}), got <{doc.tag}>")
+            root.children[k] = doc
+
+
+def _inertia_assumption(inertia: np.ndarray, where: str) -> str | None:
+    """The recorded assumption of a positive definite inertia violating the triangle
+    inequality (JSBSim uses any such tensor as given), or None if it obeys it.
+
+    Raises
+    ------
+    AircraftError
+        The tensor is not positive definite (no equations of motion).
+    """
+    if inertia_problem(inertia) is None:
+        return None
+    problem = inertia_problem(inertia, triangle=False)
+    if problem is not None:
+        raise AircraftError(f"{where}: <mass_balance> inertia: {problem}")
+    low, mid, high = np.linalg.eigvalsh(inertia)
+    return (f"inertia used as JSBSim does, although its principal moments [{low:.6g}, "
+            f"{mid:.6g}, {high:.6g}] kg m^2 violate the triangle inequality ({high:.6g} > "
+            f"{low:.6g} + {mid:.6g}, no real mass distribution has them); it is positive "
+            "definite, so the equations of motion are well posed")
+
+
+def _definitions(aero: Node) -> dict[str, Node]:
+    """Property -> the ``<function name=...>`` defining it: the aerodynamics' own functions
+    and those of its axes (an axis function's value is a property other functions may
+    read, as in JSBSim, where the force axes run before the moment axes)."""
+    out = {f.attrib["name"]: f for f in aero.findall("function") if "name" in f.attrib}
+    for axis in aero.findall("axis"):
+        for f in axis.findall("function"):
+            if "name" in f.attrib:
+                out.setdefault(f.attrib["name"], f)
+    return out
+
+
+def _refuse_buoyancy(root: Node) -> None:
+    """Gas cells (``<buoyant_forces>``) are not modelled: refused, naming the construct."""
+    section = root.find("buoyant_forces")
+    if section is not None and section.findall("gas_cell"):
+        raise UnsupportedConstructError("<buoyant_forces> with <gas_cell> (buoyancy)",
+                                        section.where)
+
+
+def _external_assumptions(root: Node) -> list[str]:
+    """The ``<external_reactions>`` forces, not imported: their magnitude is 0 unless a
+    script or an operator sets it (or, for a force with a ``<function>``, that function's
+    inputs), recorded by name."""
+    section = root.find("external_reactions")
+    forces = section.findall("force") if section is not None else []
+    return [f"external force {f.attrib.get('name', '?')!r} ({f.where}) not imported: its "
+            "magnitude taken as 0"
+            + (" (it has a <function>)" if f.find("function") is not None else "")
+            for f in forces]
 
 
 def _aero_section(root: Node, folders: list[Path]) -> Node:
@@ -479,7 +637,8 @@ def _symbolic_input(controls: list[Control], settings: list[Setting]) -> AeroInp
                      q=sym("q"), r=sym("r"), mach=sym("mach"), density=sym("rho"),
                      speed_of_sound=sym("a"), qbar=sym("qbar"), altitude=sym("h"),
                      controls={c.name: sym(c.name) for c in controls},
-                     settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3))
+                     settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3),
+                     attitude=(sym("phi"), sym("theta"), sym("psi")))
 
 
 def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting]) -> None:
@@ -548,8 +707,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
     path, folders = jsbsim_path(name_or_path)
     root = parse_xml(path)
     if root.tag != "fdm_config":
+        old = " (the pre-2.0 JSBSim format, which JSBSim itself no longer reads)" if (
+            root.tag == "FDM_CONFIG") else ""
         raise AircraftError(f"{root.where}: expected a JSBSim <fdm_config> aircraft file, "
-                            f"got <{root.tag}>")
+                            f"got <{root.tag}>{old}")
     assumptions = [
         "flight control system imported at steady state: the pilot commands are the "
         "controls (symfd.jsbsim.fcs)" if fcs else
@@ -560,10 +721,16 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
         "reference point height neglected)",
         "body rates relative to the air = to the Earth = to inertial space (no wind)",
     ]
+    _include_sections(root, folders)
+    _refuse_buoyancy(root)
+    assumptions.extend(_external_assumptions(root))
     geometry, metric_props, rp = _metrics(root)
     mass, cg, inertia = mass_balance(root, root.find("propulsion"))
+    triangle = _inertia_assumption(inertia, root.find("mass_balance").where)
+    if triangle is not None:
+        assumptions.append(triangle)
     aero = _aero_section(root, folders)
-    definitions = {f.attrib["name"]: f for f in aero.findall("function") if "name" in f.attrib}
+    definitions = _definitions(aero)
     declared = _declared_constants(root)
     chain = None
     if fcs:
@@ -572,8 +739,11 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
         chain = FlightControl(channels)
         definitions = {**functions, **definitions}
         declared = chain_constants(chain, {**chain_declared, **declared})
-    constants = {**declared, **metric_props}
+    constants = {**declared, **metric_props, WEIGHT: mass / LB}
     referenced = _referenced(aero, definitions)
+    if WEIGHT in {p for p, _ in referenced}:
+        assumptions.append(f"{WEIGHT} = {mass / LB:.8g}, the imported weight, held constant "
+                           "(no fuel burn)")
     assumptions.extend(f"{p} = {declared[p]!r}, its declared value, held constant"
                        for p in sorted({p for p, _ in referenced}) if p in declared
                        and not p.startswith("fcs/"))
@@ -587,6 +757,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    if propulsion is None:
+        read = sorted({p for p, _ in referenced} & set(PROPULSION_LOADS))
+        constants.update(dict.fromkeys(read, 0.0))
+        assumptions.extend(f"{p} = 0, as the propulsion is not imported" for p in read)
     if chain is not None and propulsion is not None:
         chain.check_throttle_positions()
 
@@ -598,7 +772,11 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
 
     if chain is None:
         fcs_props = sorted({p for p, _ in referenced if p.startswith("fcs/")})
-        controls, control_props = _controls(root, fcs_props, assumptions)
+        throttles = [p for p in fcs_props
+                     if propulsion is not None and _THROTTLE_POSITION.fullmatch(p)]
+        controls, control_props = _controls(root, [p for p in fcs_props if p not in throttles],
+                                            assumptions)
+        control_props.update({p: (THROTTLE, 1.0, False) for p in throttles})
     else:
         controls, control_props = _chain_inputs(chain, [p for p, _ in referenced], settings,
                                                 setting_props, build, assumptions)
@@ -615,5 +793,5 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
     aircraft = Aircraft(name=name, mass=mass, inertia=inertia, geometry=geometry,
                         controls=controls, settings=settings, aero=model, propulsion=propulsion,
                         source=str(path), description=f"imported from JSBSim {path.name}",
-                        reference_condition=reference)
+                        reference_condition=reference, triangle_inequality=triangle is None)
     return JSBSimImport(aircraft, tuple(assumptions), path)
