@@ -41,6 +41,7 @@ import numpy as np
 
 from symfd.errors import OcpError, OcpSpecError
 from symfd.ocp.problem import QUATERNION, Guess, OptimalControlProblem
+from symfd.ocp.structured import Block, StructuredNlp
 from symfd.simulation import rk4_step
 from symfd.units import unit_scale
 
@@ -94,9 +95,15 @@ class Transcription(ABC):
 
     def build(self, problem: OptimalControlProblem,
               solver_options: Mapping[str, Any] | None = None,
-              verbose: bool = False) -> TranscribedProblem:
-        """The NLP of ``problem`` with this transcription, ready to :meth:`solve`."""
-        return TranscribedProblem(problem, self, solver_options, verbose)
+              verbose: bool = False, derivatives: str = "blocks") -> TranscribedProblem:
+        """The NLP of ``problem`` with this transcription, ready to :meth:`solve`.
+
+        ``derivatives`` is ``"blocks"`` (Ipopt gets the per-interval derivative blocks
+        of :mod:`symfd.ocp.structured`) or ``"casadi"`` (CasADi differentiates the
+        whole NLP graph itself; with the solver option ``casadi.expand`` it expands
+        the whole NLP to SX first).
+        """
+        return TranscribedProblem(problem, self, solver_options, verbose, derivatives)
 
     # hooks of the concrete transcriptions
     def extra_times(self) -> np.ndarray:
@@ -104,12 +111,9 @@ class Transcription(ABC):
         return np.zeros(0)
 
     @abstractmethod
-    def add_dynamics(self, nlp: TranscribedProblem) -> Any:
-        """Add the dynamics constraints to ``nlp``; return the Lagrange integral (MX)."""
-
-    def interior_points(self, nlp: TranscribedProblem) -> tuple[Any, Any, np.ndarray]:
-        """``(X, U, s)`` of the points inside the intervals where path constraints hold."""
-        return None, None, np.zeros(0)
+    def add_intervals(self, nlp: TranscribedProblem) -> None:
+        """Add the block of the N intervals to ``nlp``: their dynamics constraints, the
+        path constraints inside them and their part of the Lagrange integral."""
 
     @abstractmethod
     def describe(self) -> str:
@@ -160,24 +164,23 @@ class MultipleShooting(Transcription):
             return _rk4_interval(problem, self.substeps)
         return _cvodes_interval(problem, self.rtol, self.atol)
 
-    def add_dynamics(self, nlp: TranscribedProblem) -> Any:
-        n = self.intervals
-        fun = self.interval_function(nlp.problem).map(n)
-        out = fun(nlp.X[:, :n], nlp.U, nlp.H)
-        nlp.add_continuity(out[0])
-        self._substep_states = out[2] if len(out) > 2 else None
-        return ca.sum2(out[1])
-
-    def interior_points(self, nlp: TranscribedProblem) -> tuple[Any, Any, np.ndarray]:
-        """The RK4 sub-step points (path constraints hold there too)."""
+    def add_intervals(self, nlp: TranscribedProblem) -> None:
+        n, pb = self.intervals, nlp.problem
+        symbol = ca.SX if self.integrator == "rk4" else ca.MX
+        b = nlp.block(f"{pb.model.name}_ocp_{self.integrator}_interval", n, symbol)
+        k = np.arange(n)[None, :]
+        x0, x1 = b.states("x0", nlp.ix, k), b.states("x1", nlp.ix, k + 1)
+        u = b.inputs("u", k)
+        out = self.interval_function(pb)(x0, u, b.t_final() * b.constant("fraction",
+                                                                          self.fractions))
+        nlp.continuity(b, x1, out[0])
         inner = self.substeps - 1
-        if self.integrator != "rk4" or inner < 1:
-            return None, None, np.zeros(0)
-        n = self.intervals
-        u = ca.reshape(ca.repmat(nlp.U, inner, 1), nlp.problem.model.nu, n * inner)
-        frac = np.arange(1, inner + 1) / self.substeps
-        s = (self.nodes[:-1, None] + self.fractions[:, None] * frac[None, :]).ravel()
-        return self._substep_states, u, s
+        if len(out) > 2:  # path constraints at the RK4 sub-step points too
+            frac = np.arange(1, inner + 1) / self.substeps
+            s = (self.nodes[:-1, None] + self.fractions[:, None] * frac[None, :]).ravel()
+            nlp.path_at(b, out[2], ca.repmat(u, 1, inner), s, sub=2)
+        if pb.objective.lagrange is not None:
+            b.minimise(out[1])
 
 
 class Collocation(Transcription):
@@ -234,25 +237,24 @@ class Collocation(Transcription):
                            [ca.horzcat(*defects), _project(problem, xf), q],
                            ["x0", "xc", "u", "h"], ["defect", "xf", "q"])
 
-    def add_dynamics(self, nlp: TranscribedProblem) -> Any:
-        n = self.intervals
-        fun = self.interval_function(nlp.problem).map(n)
-        defect, xf, q = fun(nlp.X[:, :n], nlp.Xc, nlp.U, nlp.H)
-        pb = nlp.problem
-        nlp.add("collocation", defect, pb.model.states.names, self.extra_times(), 0.0, 0.0,
-                pb.state_scale)
-        nlp.add_continuity(xf)
-        return ca.sum2(q)
-
-    def interior_points(self, nlp: TranscribedProblem) -> tuple[Any, Any, np.ndarray]:
-        n, d = self.intervals, self.degree
-        keep = [k * d + j for k in range(n) for j in range(d)
-                if not (self.scheme == "radau" and j == d - 1)]
-        if not keep:
-            return None, None, np.zeros(0)
-        u_points = ca.repmat(nlp.U, d, 1)
-        u_points = ca.reshape(u_points, nlp.problem.model.nu, n * d)
-        return nlp.Xc[:, keep], u_points[:, keep], self.extra_times()[keep]
+    def add_intervals(self, nlp: TranscribedProblem) -> None:
+        n, d, pb = self.intervals, self.degree, nlp.problem
+        b = nlp.block(f"{pb.model.name}_ocp_collocation_interval", n)
+        k = np.arange(n)[None, :]
+        x0, x1 = b.states("x0", nlp.ix, k), b.states("x1", nlp.ix, k + 1)
+        xc = b.states("xc", nlp.ixc, k * d + np.arange(d)[:, None])
+        u = b.inputs("u", k)
+        h = b.t_final() * b.constant("fraction", self.fractions)
+        defect, xf, q = self.interval_function(pb)(x0, xc, u, h)
+        b.constrain(nlp.group("collocation", pb.model.states.names, self.extra_times(), 0.0,
+                              0.0, pb.state_scale, n * d), defect)
+        nlp.continuity(b, x1, xf)
+        keep = [j for j in range(d) if not (self.scheme == "radau" and j == d - 1)]
+        if keep:  # path constraints at the collocation points inside the intervals
+            s = self.extra_times().reshape(n, d)[:, keep].ravel()
+            nlp.path_at(b, xc[:, keep], ca.repmat(u, 1, len(keep)), s, sub=2)
+        if pb.objective.lagrange is not None:
+            b.minimise(q)
 
 
 def collocation_coefficients(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -346,62 +348,192 @@ class Row:
     scale: float
 
 
+DERIVATIVES = ("blocks", "casadi")
+"""How Ipopt gets the NLP's derivatives (see :meth:`Transcription.build`)."""
+
+_RANKS = {"collocation": 0, "dynamics": 1, "initial": 2, "final": 3, "path": 4, "rate": 5}
+"""Order of the constraint kinds in the NLP's constraint vector."""
+
+
+@dataclass
+class Group:
+    """``lower <= g <= upper`` for a (rows x columns) array of NLP constraints.
+
+    One name per row, one normalised time per column (``s`` may be None); the values
+    are already divided by ``scale`` (per row), kept for diagnostics. ``base`` is the
+    first NLP constraint row (assigned once all groups are known).
+    """
+
+    kind: str
+    names: Sequence[str]
+    s: Any
+    lower: np.ndarray
+    upper: np.ndarray
+    scale: np.ndarray
+    columns: int
+    order: tuple[int, int, int]
+    base: int = -1
+
+    @property
+    def size(self) -> int:
+        """Number of scalar constraints."""
+        return len(self.names) * self.columns
+
+
+class BlockBuilder:
+    """One block of the NLP (:class:`~symfd.ocp.structured.Block`) while it is written.
+
+    The block's expressions are written once, in symbols (SX, or MX for functions
+    that only exist in MX), for all its M instances: :meth:`states`, :meth:`inputs`
+    and :meth:`t_final` give the physical values of the NLP entries an instance
+    reads (scaled entries in, offsets and scales applied), :meth:`constant` a
+    per-instance number, :meth:`constrain` and :meth:`minimise` add the outputs.
+    """
+
+    def __init__(self, nlp: TranscribedProblem, name: str, instances: int,
+                 symbol: Any = ca.SX) -> None:
+        self.nlp, self.name, self.instances, self.symbol = nlp, name, instances, symbol
+        self._z: list[Any] = []
+        self._index: list[np.ndarray] = []
+        self._c: list[Any] = []
+        self._values: list[np.ndarray] = []
+        self._parts: list[tuple[Group, Any]] = []
+        self._f: Any = None
+
+    def _variables(self, name: str, index: np.ndarray) -> Any:
+        """SX symbols (rows x k) for the NLP entries ``index`` (rows, k, M)."""
+        rows, k, m = index.shape
+        z = self.symbol.sym(name, rows, k)
+        self._z.append(ca.vec(z))
+        self._index.append(index.reshape(rows * k, m, order="F"))
+        return z
+
+    def states(self, name: str, table: np.ndarray, columns: np.ndarray) -> Any:
+        """The states (nx x k) at the ``columns`` (k, M) of ``table`` (``ix``, ``ixc``)."""
+        nlp = self.nlp
+        z = self._variables(name, table[:, np.asarray(columns)])
+        k = z.shape[1]
+        return (ca.repmat(ca.DM(nlp.x_offset), 1, k)
+                + ca.repmat(ca.DM(nlp.problem.state_scale), 1, k) * z)
+
+    def inputs(self, name: str, columns: np.ndarray) -> Any:
+        """The inputs (nu x k) of the intervals ``columns`` (k, M)."""
+        z = self._variables(name, self.nlp.iu[:, np.asarray(columns)])
+        return ca.repmat(ca.DM(self.nlp.problem.input_scale), 1, z.shape[1]) * z
+
+    def t_final(self) -> Any:
+        """The final time [s]: a variable when it is free, else its value."""
+        nlp = self.nlp
+        if nlp.it is None:
+            return nlp.problem.horizon.lower
+        z = self._variables("t_final", np.full((1, 1, self.instances), nlp.it))
+        return nlp.t_scale * z
+
+    def constant(self, name: str, values: Any) -> Any:
+        """A per-instance constant: ``values`` (M,) or (n, M)."""
+        arr = np.atleast_2d(np.asarray(values, dtype=float))
+        c = self.symbol.sym(name, arr.shape[0])
+        self._c.append(c)
+        self._values.append(arr)
+        return c
+
+    def constrain(self, group: Group, expr: Any) -> None:
+        """Constraints of ``group``: ``expr`` (rows x columns per instance)."""
+        self._parts.append((group, expr))
+
+    def minimise(self, expr: Any) -> None:
+        """Add ``expr`` (scalar) of every instance to the NLP objective."""
+        self._f = expr if self._f is None else self._f + expr
+
+    def block(self) -> Block:
+        """The block, once the groups have their rows."""
+        m, sym = self.instances, self.symbol
+        g, rows = [], []
+        for group, expr in self._parts:
+            n_rows, per = expr.shape
+            local = np.arange(n_rows * per)
+            first = group.base + np.arange(m)[None, :] * per * n_rows
+            g.append(ca.vec(expr))
+            rows.append(first + local[:, None])
+        z = ca.vertcat(*self._z) if self._z else sym(0, 1)
+        c = ca.vertcat(*self._c) if self._c else sym(0, 1)
+        f = sym(0) if self._f is None else self._f
+        fun = ca.Function(self.name, [z, c], [ca.vertcat(*g) if g else sym(0, 1), f],
+                          ["z", "c"], ["g", "f"])
+        return Block(fun, np.vstack(self._index) if self._index else np.zeros((0, m), int),
+                     np.vstack(self._values) if self._values else np.zeros((0, m)),
+                     np.vstack(rows) if rows else np.zeros((0, m), int), self._f is not None)
+
+
 class TranscribedProblem:
     """The NLP of one problem and transcription: variables, bounds, constraints, solver.
 
     Build it once (:meth:`Transcription.build`) and call :meth:`solve` with any
-    number of guesses; ``build_time_s`` is what the construction took.
+    number of guesses; ``build_time_s`` is what the construction took. The NLP is a
+    :class:`~symfd.ocp.structured.StructuredNlp` of blocks: the intervals, the
+    boundary conditions, the path and rate constraints at the nodes, the Mayer term.
     """
 
     def __init__(self, problem: OptimalControlProblem, transcription: Transcription,
-                 solver_options: Mapping[str, Any] | None = None, verbose: bool = False
-                 ) -> None:
+                 solver_options: Mapping[str, Any] | None = None, verbose: bool = False,
+                 derivatives: str = "blocks") -> None:
+        if derivatives not in DERIVATIVES:
+            raise OcpSpecError(f"derivatives = {derivatives!r}: expected one of "
+                               f"{', '.join(DERIVATIVES)}")
         start = time.perf_counter()
         self.problem, self.transcription = problem, transcription
-        self._g: list[Any] = []
-        self._lbg: list[np.ndarray] = []
-        self._ubg: list[np.ndarray] = []
-        self.rows: list[Row] = []
+        self._groups: list[Group] = []
+        self._blocks: list[BlockBuilder] = []
         self._variables()
-        integral = transcription.add_dynamics(self)
+        transcription.add_intervals(self)
         self._initial_conditions()
         self._final_conditions()
         self._path_constraints()
         self._rate_constraints()
-        self.objective = self._objective(integral)
-        self._solver(solver_options or {}, verbose)
+        self._mayer_term()
+        self._assemble()
+        self._solver(solver_options or {}, verbose, derivatives)
         self.build_time_s = time.perf_counter() - start
 
     # ------------------------------------------------------------ variables
     def _variables(self) -> None:
+        """The layout of the scaled NLP vector ``w = [t_final], X, U[, Xc]`` (columns)."""
         pb, tr = self.problem, self.transcription
         m, n = pb.model, tr.intervals
         h = pb.horizon
         self.x_offset = _state_offsets(pb)
         self.t_scale = h.guess
-        self.T_var = ca.MX.sym("t_final") if h.is_free else None
-        self.Zx = ca.MX.sym("X", m.nx, n + 1)
-        self.Zu = ca.MX.sym("U", m.nu, n)
         n_extra = tr.extra_times().size
-        self.Zc = ca.MX.sym("Xc", m.nx, n_extra) if n_extra else None
-        sx = ca.DM(pb.state_scale)
-        self.T = self.T_var * self.t_scale if h.is_free else ca.MX(h.lower)
-        self.X = ca.repmat(ca.DM(self.x_offset), 1, n + 1) + ca.repmat(sx, 1, n + 1) * self.Zx
-        self.U = ca.repmat(ca.DM(pb.input_scale), 1, n) * self.Zu
-        self.Xc = None
-        if self.Zc is not None:
-            self.Xc = (ca.repmat(ca.DM(self.x_offset), 1, n_extra)
-                       + ca.repmat(sx, 1, n_extra) * self.Zc)
-        self.H = self.T * ca.DM(tr.fractions).T
-        parts = ([self.T_var] if self.T_var is not None else []) + [ca.vec(self.Zx),
-                                                                    ca.vec(self.Zu)]
-        if self.Zc is not None:
-            parts.append(ca.vec(self.Zc))
-        self.w = ca.vertcat(*parts)
+        start = 1 if h.is_free else 0
+        self.it = 0 if h.is_free else None
+        self.ix = start + np.arange(m.nx * (n + 1)).reshape(m.nx, n + 1, order="F")
+        start += self.ix.size
+        self.iu = start + np.arange(m.nu * n).reshape(m.nu, n, order="F")
+        start += self.iu.size
+        self.ixc = start + np.arange(m.nx * n_extra).reshape(m.nx, n_extra, order="F")
+        self.w = ca.MX.sym("w", start + self.ixc.size)
         self.lbw, self.ubw = self._variable_bounds()
-        outputs = [self.T, self.X, self.U] + ([self.Xc] if self.Xc is not None else [])
-        names = ["t_final", "X", "U"] + (["Xc"] if self.Xc is not None else [])
-        self.unpack = ca.Function(f"{m.name}_ocp_unpack", [self.w], outputs, ["w"], names)
+        self.unpack = self._unpack_function()
+
+    def _unpack_function(self) -> ca.Function:
+        """``<model>_ocp_unpack(w) -> (t_final, X, U[, Xc])`` in physical units."""
+        pb, w = self.problem, self.w
+
+        def states(index: np.ndarray) -> Any:
+            z = ca.reshape(w[index.ravel(order="F").tolist()], *index.shape)
+            k = index.shape[1]
+            return (ca.repmat(ca.DM(self.x_offset), 1, k)
+                    + ca.repmat(ca.DM(pb.state_scale), 1, k) * z)
+
+        t = self.t_scale * w[self.it] if self.it is not None else ca.MX(pb.horizon.lower)
+        u = ca.reshape(w[self.iu.ravel(order="F").tolist()], *self.iu.shape)
+        outputs = [t, states(self.ix), ca.repmat(ca.DM(pb.input_scale), 1, u.shape[1]) * u]
+        names = ["t_final", "X", "U"]
+        if self.ixc.size:
+            outputs.append(states(self.ixc))
+            names.append("Xc")
+        return ca.Function(f"{pb.model.name}_ocp_unpack", [w], outputs, ["w"], names)
+
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         pb, tr = self.problem, self.transcription
@@ -435,60 +567,62 @@ class TranscribedProblem:
         return np.concatenate(lo_parts), np.concatenate(hi_parts)
 
     # ------------------------------------------------------------ constraints
-    def add(self, kind: str, expr: Any, names: Sequence[str], s: Any, lower: Any, upper: Any,
-            scale: Any) -> None:
-        """Add the constraints ``lower <= expr <= upper``, entry by entry.
+    def group(self, kind: str, names: Sequence[str], s: Any, lower: Any, upper: Any,
+              scale: Any, columns: int, sub: int = 0) -> Group:
+        """A new group of constraints ``lower <= g <= upper`` (see :class:`Group`).
 
-        ``expr`` is (rows x columns) with one name per row and one normalised time
-        per column (``s`` may be None). ``expr``, ``lower`` and ``upper`` are already
-        divided by ``scale`` (scalars or per row); the scale is kept so that
-        diagnostics report values in the constraint's own unit.
+        ``lower``, ``upper`` and ``scale`` are scalars or per row; ``sub`` orders the
+        groups of one kind (e.g. path constraints at the nodes before those inside).
         """
-        rows, cols = expr.shape
-        scale = np.broadcast_to(np.asarray(scale, float), (rows,))
-        lower = np.broadcast_to(np.asarray(lower, float), (rows,))
-        upper = np.broadcast_to(np.asarray(upper, float), (rows,))
-        times = [None] * cols if s is None else list(np.broadcast_to(s, (cols,)))
-        self._g.append(ca.vec(expr))
-        self._lbg.append(np.tile(lower, cols))
-        self._ubg.append(np.tile(upper, cols))
-        for j in range(cols):
-            for i in range(rows):
-                self.rows.append(Row(kind, names[i], None if times[j] is None
-                                     else float(times[j]), float(scale[i])))
+        rows = len(names)
+        group = Group(kind, list(names), s, *(np.broadcast_to(np.asarray(v, float), (rows,))
+                                              for v in (lower, upper, scale)),
+                      columns, (_RANKS[kind], sub, len(self._groups)))
+        self._groups.append(group)
+        return group
 
-    def add_continuity(self, x_end: Any) -> None:
-        """``(x_{k+1} - x_end_k) / scale = 0`` for the interval ends ``x_end`` (nx x N)."""
-        pb = self.problem
-        n = self.transcription.intervals
-        sx = ca.repmat(ca.DM(pb.state_scale), 1, n)
-        self.add("dynamics", (self.X[:, 1:] - x_end) / sx, pb.model.states.names,
-                 self.transcription.nodes[1:], 0.0, 0.0, pb.state_scale)
+    def block(self, name: str, instances: int, symbol: Any = ca.SX) -> BlockBuilder:
+        """A new block of ``instances`` instances (see :class:`BlockBuilder`)."""
+        builder = BlockBuilder(self, name, instances, symbol)
+        self._blocks.append(builder)
+        return builder
+
+    def continuity(self, b: BlockBuilder, x_next: Any, x_end: Any) -> None:
+        """``(x_{k+1} - x_end_k) / scale = 0`` at the interval ends (the block's instances)."""
+        pb, tr = self.problem, self.transcription
+        group = self.group("dynamics", pb.model.states.names, tr.nodes[1:], 0.0, 0.0,
+                           pb.state_scale, tr.intervals)
+        b.constrain(group, (x_next - x_end) / ca.DM(pb.state_scale))
 
     def _initial_conditions(self) -> None:
         """Initial outputs (states and inputs are bounds); a quaternion's norm if free."""
         pb = self.problem
+        b = self.block(f"{pb.model.name}_ocp_initial", 1)
+        x, u = b.states("x", self.ix, [[0]]), b.inputs("u", [[0]])
         outputs = {n: v for n, v in pb.initial.values.items()
                    if n not in pb.model.states and n not in pb.model.inputs}
-        self._conditions("initial", outputs, self.X[:, 0], self.U[:, 0], 0.0)
+        self._conditions(b, "initial", outputs, x, u, 0.0)
         if pb.quaternion is not None and not all(n in pb.initial for n in QUATERNION):
-            e = ca.vertcat(*[self.X[i, 0] for i in pb.quaternion])
-            self.add("initial", ca.sumsqr(e) - 1.0, ["quaternion norm"], 0.0, 0.0, 0.0, 1.0)
+            e = ca.vertcat(*[x[i] for i in pb.quaternion])
+            b.constrain(self.group("initial", ["quaternion norm"], 0.0, 0.0, 0.0, 1.0, 1),
+                        ca.sumsqr(e) - 1.0)
 
     def _final_conditions(self) -> None:
         pb = self.problem
         values = dict(pb.final.values)
         n = self.transcription.intervals
-        xf, uf = self.X[:, n], self.U[:, n - 1]
+        b = self.block(f"{pb.model.name}_ocp_final", 1)
+        xf, uf = b.states("x", self.ix, [[n]]), b.inputs("u", [[n - 1]])
         if pb.quaternion is not None and all(
                 n_ in values and not isinstance(values[n_], tuple) for n_ in QUATERNION):
             target = np.array([values.pop(n_) for n_ in QUATERNION])
-            self.add("final", _attitude_error(target, [xf[i] for i in pb.quaternion]),
-                     ["attitude (e1, e2, e3 of conj(e_final) * e)"] * 3, 1.0, 0.0, 0.0, 1.0)
-        self._conditions("final", values, xf, uf, 1.0)
+            group = self.group("final", ["attitude (e1, e2, e3 of conj(e_final) * e)"] * 3,
+                               1.0, 0.0, 0.0, 1.0, 1)
+            b.constrain(group, _attitude_error(target, [xf[i] for i in pb.quaternion]))
+        self._conditions(b, "final", values, xf, uf, 1.0)
 
-    def _conditions(self, kind: str, values: Mapping[str, Any], x: Any, u: Any,
-                    s: float) -> None:
+    def _conditions(self, b: BlockBuilder, kind: str, values: Mapping[str, Any], x: Any,
+                    u: Any, s: float) -> None:
         if not values:
             return
         pb = self.problem
@@ -499,8 +633,8 @@ class TranscribedProblem:
         scale = np.array([self._scale_of(name) for name in values])
         lo = np.array([v[0] if isinstance(v, tuple) else v for v in values.values()])
         hi = np.array([v[1] if isinstance(v, tuple) else v for v in values.values()])
-        self.add(kind, fun(x, u) / ca.DM(scale), list(values), s, lo / scale, hi / scale,
-                 scale)
+        group = self.group(kind, list(values), s, lo / scale, hi / scale, scale, 1)
+        b.constrain(group, fun(x, u) / ca.DM(scale))
 
     def _scale_of(self, name: str) -> float:
         m, pb = self.problem.model, self.problem
@@ -510,29 +644,45 @@ class TranscribedProblem:
             return float(pb.input_scale[m.inputs.index(name)])
         return unit_scale(m.outputs[name].unit)
 
+    def _path_bounds(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """Names, lower and upper bounds (scaled) and scales of the path constraints."""
+        pb = self.problem
+        names = [pb.path_label(c) for c in pb.path]
+        scale = np.array([self._path_scale(c) for c in pb.path])
+        lo = np.array([c.lower for c in pb.path]) / scale
+        hi = np.array([c.upper for c in pb.path]) / scale
+        return names, lo, hi, scale
+
+    def path_at(self, b: BlockBuilder, x: Any, u: Any, s: np.ndarray, sub: int = 0,
+                which: Sequence[int] | None = None) -> None:
+        """The path constraints (``which``, default all) at the columns of ``x``, ``u``
+        of every instance of block ``b``; ``s``: their normalised times, all instances."""
+        pb = self.problem
+        if not pb.path:
+            return
+        names, lo, hi, scale = self._path_bounds()
+        rows = list(range(len(names))) if which is None else list(which)
+        fun = pb.path_function()
+        values = ca.horzcat(*[fun(x[:, j], u[:, j]) for j in range(x.shape[1])])
+        group = self.group("path", [names[i] for i in rows], s, lo[rows], hi[rows],
+                           scale[rows], len(s), sub)
+        b.constrain(group, values[rows, :] / ca.repmat(ca.DM(scale[rows]), 1, x.shape[1]))
+
     def _path_constraints(self) -> None:
         pb, tr = self.problem, self.transcription
         if not pb.path:
             return
         n = tr.intervals
-        fun = pb.path_function()
-        names = [pb.path_label(c) for c in pb.path]
-        scale = np.array([self._path_scale(c) for c in pb.path])
-        lo = np.array([c.lower for c in pb.path]) / scale
-        hi = np.array([c.upper for c in pb.path]) / scale
-        dm = ca.DM(scale)
-        u_nodes = ca.horzcat(self.U, self.U[:, n - 1])
-        self.add("path", fun.map(n + 1)(self.X, u_nodes) / ca.repmat(dm, 1, n + 1), names,
-                 tr.nodes, lo, hi, scale)
+        nodes = np.arange(n + 1)[None, :]
+        b = self.block(f"{pb.model.name}_ocp_path_nodes", n + 1)
+        self.path_at(b, b.states("x", self.ix, nodes),
+                     b.inputs("u", np.minimum(nodes, n - 1)), tr.nodes)
         dep = np.flatnonzero(pb.path_depends_on_inputs())
-        if dep.size and n > 1:
-            ends = fun.map(n - 1)(self.X[:, 1:n], self.U[:, : n - 1])[dep.tolist(), :]
-            self.add("path", ends / ca.repmat(ca.DM(scale[dep]), 1, n - 1),
-                     [names[i] for i in dep], tr.nodes[1:n], lo[dep], hi[dep], scale[dep])
-        xi, ui, si = tr.interior_points(self)
-        if xi is not None:
-            vals = fun.map(si.size)(xi, ui) / ca.repmat(dm, 1, si.size)
-            self.add("path", vals, names, si, lo, hi, scale)
+        if dep.size and n > 1:  # with the inputs of the interval before the node too
+            inner = np.arange(1, n)[None, :]
+            b = self.block(f"{pb.model.name}_ocp_path_ends", n - 1)
+            self.path_at(b, b.states("x", self.ix, inner), b.inputs("u", inner - 1),
+                         tr.nodes[1:n], sub=1, which=dep.tolist())
 
     def _path_scale(self, c: Any) -> float:
         """The largest finite nonzero |bound|, else the typical magnitude of its unit."""
@@ -544,29 +694,54 @@ class TranscribedProblem:
         n = tr.intervals
         if not pb.input_rates or n < 2:
             return
-        dt = 0.5 * (self.H[:, : n - 1] + self.H[:, 1:])
+        b = self.block(f"{pb.model.name}_ocp_rates", n - 1)
+        k = np.arange(n - 1)[None, :]
+        u0, u1 = b.inputs("u0", k), b.inputs("u1", k + 1)
+        dt = b.t_final() * b.constant("step", 0.5 * (tr.fractions[:-1] + tr.fractions[1:]))
         for i, rate in pb.input_rates.items():
             name = pb.model.inputs.names[i]
-            du = (self.U[i, 1:] - self.U[i, : n - 1]) / dt
-            self.add("rate", du / rate, [f"d{name}/dt"], tr.nodes[1:n], -1.0, 1.0, rate)
+            group = self.group("rate", [f"d{name}/dt"], tr.nodes[1:n], -1.0, 1.0, rate, n - 1)
+            b.constrain(group, (u1[i] - u0[i]) / dt / rate)
 
-    def _objective(self, integral: Any) -> Any:
+    def _mayer_term(self) -> None:
         pb = self.problem
+        if pb.objective.mayer is None:
+            return
         n = self.transcription.intervals
-        mayer = pb.mayer_function()(self.X[:, n], self.U[:, n - 1], self.T)
-        if pb.objective.lagrange is None:  # keep the interval functions out of f and grad f
-            return mayer
-        return mayer + integral
+        b = self.block(f"{pb.model.name}_ocp_mayer_term", 1)
+        x, u = b.states("x", self.ix, [[n]]), b.inputs("u", [[n - 1]])
+        b.minimise(pb.mayer_function()(x, u, b.t_final()))
+
+    def _assemble(self) -> None:
+        """Constraint rows in the order of the groups; the structured NLP of the blocks."""
+        self.rows: list[Row] = []
+        lbg, ubg = [], []
+        base = 0
+        for group in sorted(self._groups, key=lambda gr: gr.order):
+            group.base = base
+            base += group.size
+            times = [None] * group.columns if group.s is None else list(
+                np.broadcast_to(group.s, (group.columns,)))
+            for j in range(group.columns):
+                for i, name in enumerate(group.names):
+                    self.rows.append(Row(group.kind, name, None if times[j] is None
+                                         else float(times[j]), float(group.scale[i])))
+            lbg.append(np.tile(group.lower, group.columns))
+            ubg.append(np.tile(group.upper, group.columns))
+        self.lbg = np.concatenate(lbg) if lbg else np.zeros(0)
+        self.ubg = np.concatenate(ubg) if ubg else np.zeros(0)
+        self.structured = StructuredNlp(f"{self.problem.model.name}_ocp", self.w, base,
+                                        [b.block() for b in self._blocks])
+        self.objective, self.g = self.structured.f, self.structured.g
 
     # ------------------------------------------------------------ solver
-    def _solver(self, options: Mapping[str, Any], verbose: bool) -> None:
-        self.g = ca.vertcat(*self._g) if self._g else ca.MX(0, 1)
-        self.lbg = np.concatenate(self._lbg) if self._lbg else np.zeros(0)
-        self.ubg = np.concatenate(self._ubg) if self._ubg else np.zeros(0)
+    def _solver(self, options: Mapping[str, Any], verbose: bool, derivatives: str) -> None:
         ipopt = dict(DEFAULT_IPOPT)
         if verbose:
             ipopt["print_level"] = 5
         casadi_opts: dict[str, Any] = {"print_time": False}
+        if derivatives == "blocks":
+            casadi_opts.update(self.structured.solver_options())
         for key, value in options.items():
             if key.startswith(CASADI_PREFIX):
                 casadi_opts[key[len(CASADI_PREFIX):]] = value
