@@ -81,7 +81,7 @@ class StructuredNlp:
         self.p = ca.MX.sym("p", 0, 1)
         self._parts = [_BlockDerivatives(name, b) for b in self.blocks]
         self._z = [self._instance_values(b) for b in self.blocks]
-        self.f, self.g = self._values()
+        self.f, self.g = self._values([part.values(z) for part, z in self._pairs()])
 
     # ------------------------------------------------------------ values
     def _instance_values(self, b: Block) -> ca.MX:
@@ -89,44 +89,54 @@ class StructuredNlp:
         idx = b.variables.ravel(order="F").tolist()
         return ca.reshape(self.w[idx], b.variables.shape[0], b.instances)
 
-    def _values(self) -> tuple[ca.MX, ca.MX]:
+    def _pairs(self) -> list[tuple[_BlockDerivatives, ca.MX]]:
+        return list(zip(self._parts, self._z, strict=True))
+
+    def _values(self, outputs: Sequence[tuple[ca.MX | None, ca.MX | None]]
+                ) -> tuple[ca.MX, ca.MX]:
+        """Objective and constraints from the blocks' ``(g, f)`` (either may be None)."""
         f, g = ca.MX(0), []
-        for b, part, z in zip(self.blocks, self._parts, self._z, strict=True):
-            gb, fb = part.values(z)
-            if b.rows.shape[0]:
+        for b, (gb, fb) in zip(self.blocks, outputs, strict=True):
+            if gb is not None and b.rows.shape[0]:
                 g.append(ca.vec(gb))
-            if b.objective:
+            if fb is not None and b.objective:
                 f += ca.sum2(fb)
-        g_all = ca.vertcat(*g) if g else ca.MX(0, 1)
-        return f, g_all[self._g_order.tolist()] if self.n_g else g_all
+        if not g:
+            return f, ca.MX(0, 1)
+        return f, ca.vertcat(*g)[self._g_order.tolist()]
 
     # ------------------------------------------------------------ derivatives
     def gradient_function(self) -> ca.Function:
         """``<name>_grad_f(x, p) -> (f, grad_f_x)``: Ipopt's ``grad_f``."""
-        parts, pos = [], []
-        for b, part, z in zip(self.blocks, self._parts, self._z, strict=True):
-            if not b.objective or part.grad_cols.size == 0:
+        parts, pos, values = [], [], []
+        for b, (part, z) in zip(self.blocks, self._pairs(), strict=True):
+            if not b.objective:
+                values.append((None, None))
                 continue
-            parts.append(ca.vec(part.gradient(z)))
+            fb, grad_b = part.gradient(z)
+            values.append((None, fb))
+            parts.append(ca.vec(grad_b))
             pos.append(b.variables[part.grad_cols, :].ravel(order="F"))
         nz = ca.vertcat(*parts) if parts else ca.MX(0, 1)
-        cols = np.concatenate(pos) if pos else np.zeros(0, int)
+        cols = _cat(pos)
         grad = ca.densify(_scatter(nz, cols, np.zeros_like(cols), self.n_w, 1))  # Ipopt: dense
-        return ca.Function(f"{self.name}_grad_f", [self.w, self.p], [self.f, grad],
+        f, _ = self._values(values)
+        return ca.Function(f"{self.name}_grad_f", [self.w, self.p], [f, grad],
                            ["x", "p"], ["f", "grad_f_x"])
 
     def jacobian_function(self) -> ca.Function:
         """``<name>_jac_g(x, p) -> (g, jac_g_x)``: Ipopt's ``jac_g``."""
-        parts, rows, cols = [], [], []
-        for b, part, z in zip(self.blocks, self._parts, self._z, strict=True):
-            if part.jac_rows.size == 0:
-                continue
-            parts.append(ca.vec(part.jacobian(z)))
+        parts, rows, cols, values = [], [], [], []
+        for b, (part, z) in zip(self.blocks, self._pairs(), strict=True):
+            gb, jac_b = part.jacobian(z)
+            values.append((gb, None))
+            parts.append(ca.vec(jac_b))
             rows.append(b.rows[part.jac_rows, :].ravel(order="F"))
             cols.append(b.variables[part.jac_cols, :].ravel(order="F"))
         nz = ca.vertcat(*parts) if parts else ca.MX(0, 1)
         jac = _scatter(nz, _cat(rows), _cat(cols), self.n_g, self.n_w)
-        return ca.Function(f"{self.name}_jac_g", [self.w, self.p], [self.g, jac],
+        _, g = self._values(values)
+        return ca.Function(f"{self.name}_jac_g", [self.w, self.p], [g, jac],
                            ["x", "p"], ["g", "jac_g_x"])
 
     def hessian_function(self) -> ca.Function:
@@ -136,7 +146,7 @@ class StructuredNlp:
         """
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.n_g)
         parts, rows, cols = [], [], []
-        for b, part, z in zip(self.blocks, self._parts, self._z, strict=True):
+        for b, (part, z) in zip(self.blocks, self._pairs(), strict=True):
             if part.hess_rows.size == 0:
                 continue
             sigma = ca.repmat(lam_f if b.objective else ca.MX(0), 1, b.instances)
@@ -178,10 +188,10 @@ class _BlockDerivatives:
         self.hess_rows, self.hess_cols = _pattern(hess)
         self._constants = ca.DM(block.constants)
         self._value = fun.map(m)
-        self._jac = ca.Function(f"{base}_jac", [z, c], [_nonzeros(jac)], ["z", "c"],
-                                ["jac_g_z"]).map(m)
-        self._grad = ca.Function(f"{base}_grad", [z, c], [_nonzeros(grad)], ["z", "c"],
-                                 ["grad_f_z"]).map(m)
+        self._jac = ca.Function(f"{base}_jac", [z, c], [g, _nonzeros(jac)], ["z", "c"],
+                                ["g", "jac_g_z"]).map(m)
+        self._grad = ca.Function(f"{base}_grad", [z, c], [f, _nonzeros(grad)], ["z", "c"],
+                                 ["f", "grad_f_z"]).map(m)
         self._hess = ca.Function(f"{base}_hess", [z, c, sigma, lam], [_nonzeros(hess)],
                                  ["z", "c", "sigma", "lam"], ["triu_hess_z_z"]).map(m)
 
@@ -189,13 +199,13 @@ class _BlockDerivatives:
         """(g, f) of the instances: (ng, M) and (1, M)."""
         return tuple(self._value(z, self._constants))
 
-    def jacobian(self, z: ca.MX) -> ca.MX:
-        """(nnz, M): the Jacobian nonzeros of each instance."""
-        return self._jac(z, self._constants)
+    def jacobian(self, z: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """(g, nonzeros): (ng, M) and the Jacobian nonzeros (nnz, M) of the instances."""
+        return tuple(self._jac(z, self._constants))
 
-    def gradient(self, z: ca.MX) -> ca.MX:
-        """(nnz, M): the objective-gradient nonzeros of each instance."""
-        return self._grad(z, self._constants)
+    def gradient(self, z: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """(f, nonzeros): (1, M) and the objective-gradient nonzeros (nnz, M)."""
+        return tuple(self._grad(z, self._constants))
 
     def hessian(self, z: ca.MX, sigma: ca.MX, lam: ca.MX) -> ca.MX:
         """(nnz, M): the upper-triangle Lagrangian-Hessian nonzeros of each instance."""
