@@ -1,0 +1,167 @@
+"""The OCP's NLP from per-interval derivative blocks: exact derivatives, speed, errors."""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+from support import model_of
+from test_ocp import example
+
+from symfd.errors import OcpSpecError
+from symfd.ocp import Collocation, Condition, MultipleShooting, OptimalControlProblem
+from symfd.trim import point_mass_trim, trim
+
+CASES = {  # aircraft, model options, transcription
+    "bizjet euler radau": ("bizjet", {}, lambda: Collocation(5)),
+    "bizjet quaternion rk4": ("bizjet", {"attitude": "quaternion"},
+                              lambda: MultipleShooting(5, substeps=2)),
+    "linear_example dcm legendre": ("linear_example", {"attitude": "dcm"},
+                                    lambda: Collocation([1, 2, 1, 1], degree=2,
+                                                        scheme="legendre")),
+    "linear_example rotating radau": ("linear_example", {"earth": "rotating"},
+                                      lambda: Collocation(4, degree=2)),
+    "linear_example point mass rk4": ("linear_example", {"earth": "point_mass"},
+                                      lambda: MultipleShooting(5)),
+}
+LEVEL = {"altitude": 1000.0, "airspeed": 55.0}
+
+
+def every_feature_problem(model) -> OptimalControlProblem:
+    """Free final time, Mayer + Lagrange terms, initial and final conditions (states,
+    an output, the attitude as a rotation for quaternions), the envelope as path
+    constraints, an input-rate bound: every kind of block of the NLP."""
+    point_mass = "gamma" in model.states
+    start = (point_mass_trim if point_mass else trim)(model, **LEVEL)
+    first = model.inputs.names[-1]
+    return OptimalControlProblem(
+        model, horizon=(5.0, 20.0, 10.0),
+        objective=[("final", "t_final + (airspeed - 55)**2 / 100"),
+                   ("integral", f"{first}**2 + airspeed / 1000")],
+        initial=Condition.of(start).merged({"airspeed": 55.0}), final=start,
+        input_rate_bounds={first: 1.0})
+
+
+@pytest.fixture(scope="module", params=list(CASES))
+def pair(request):
+    """The NLP with block derivatives and the same NLP differentiated by CasADi."""
+    aircraft, options, make = CASES[request.param]
+    problem = every_feature_problem(model_of(aircraft, **options))
+    tr = make()
+    return tr.build(problem), tr.build(problem, derivatives="casadi")
+
+
+def test_block_derivatives_are_casadis_derivatives_of_the_whole_nlp(pair):
+    blocks, whole = pair
+    assert blocks.size == whole.size and blocks.rows == whole.rows
+    assert {r.kind for r in blocks.rows} >= {"dynamics", "initial", "final", "path", "rate"}
+    rng = np.random.default_rng(1)
+    w = np.clip(blocks.initial_vector(), -1e3, 1e3) + 1e-3 * rng.standard_normal(
+        blocks.size[0])
+    lam = rng.standard_normal(blocks.size[1])
+    args = {"nlp_grad_f": [w, []], "nlp_jac_g": [w, []], "nlp_hess_l": [w, [], 0.7, lam]}
+    for name, arg in args.items():
+        mine = blocks.solver.get_function(name)
+        reference = whole.solver.get_function(name)
+        assert mine.name() != reference.name()  # Ipopt does call the block functions
+        got, want = mine.call(arg), reference.call(arg)
+        for a, b in zip(got, want, strict=True):
+            a, b = np.array(ca.densify(a)), np.array(ca.densify(b))
+            assert np.all(np.isfinite(b)) and np.max(np.abs(b)) > 0
+            assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b)), name
+
+
+def test_constraint_rows_keep_their_order_and_names(pair):
+    blocks, whole = pair
+    g_blocks, f_blocks = blocks.g_function(blocks.initial_vector())
+    g_whole, f_whole = whole.g_function(whole.initial_vector())
+    assert np.array_equal(np.array(g_blocks), np.array(g_whole))
+    assert float(f_blocks) == float(f_whole)
+    assert np.array_equal(blocks.lbg, whole.lbg) and np.array_equal(blocks.ubg, whole.ubg)
+
+
+def _fastest_call_s(functions, args, repeats=15):
+    """Shortest wall time of each function on its arguments, calls interleaved (the
+    least disturbed by other load on the machine)."""
+    times = [[] for _ in functions]
+    for _ in range(repeats):
+        for t, fun, arg in zip(times, functions, args, strict=True):
+            start = time.perf_counter()
+            fun.call(arg)
+            t.append(time.perf_counter() - start)
+    return [min(t) for t in times]
+
+
+def test_derivatives_cost_no_more_than_the_plain_sx_expanded_nlp():
+    """Issue 15's goal: per-iteration work at or below the whole NLP expanded to SX
+    (the plain CasADi formulation), at a fraction of its build time."""
+    problem = example("heading_reversal").build_problem()
+    nlp = Collocation(20).build(problem)
+    start = time.perf_counter()
+    plain = ca.nlpsol("plain", "ipopt", {"x": nlp.w, "f": nlp.objective, "g": nlp.g},
+                      {"expand": True, "print_time": False, "ipopt.print_level": 0,
+                       "ipopt.sb": "yes"})
+    names = ("nlp_hess_l", "nlp_jac_g")
+    baseline = [plain.get_function(n) for n in names]
+    plain_build = time.perf_counter() - start
+    w = nlp.initial_vector()
+    lam = np.random.default_rng(2).standard_normal(nlp.size[1])
+    args = [[w, [], 1.0, lam], [w, []]]
+    mine = _fastest_call_s([nlp.solver.get_function(n) for n in names], args)
+    theirs = _fastest_call_s(baseline, args)
+    for name, a, b in zip(names, mine, theirs, strict=True):
+        assert a <= 1.5 * b, f"{name}: {1e3 * a:.2f} ms against {1e3 * b:.2f} ms expanded"
+    assert nlp.build_time_s < 0.25 * plain_build
+
+
+def test_unknown_derivative_source_is_one_line():
+    from test_ocp import min_time_problem
+
+    with pytest.raises(OcpSpecError, match="derivatives = 'exact': expected one of blocks, "
+                                           "casadi"):
+        Collocation(4).build(min_time_problem(), derivatives="exact")
+
+
+def _block(variables, rows, n_z=2):
+    from symfd.ocp.structured import Block
+
+    z, c = ca.SX.sym("z", n_z), ca.SX.sym("c", 0)
+    fun = ca.Function("pair", [z, c], [ca.vertcat(z[0] * z[1]), z[0] ** 2], ["z", "c"],
+                      ["g", "f"])
+    m = np.asarray(variables).shape[1]
+    return Block(fun, np.asarray(variables), np.zeros((0, m)), np.asarray(rows), True)
+
+
+def test_shared_variables_sum_their_hessian_blocks():
+    """f = sum_k w_k^2 + ..., g_k = w_k w_{k+1}: the chain's Hessian, by hand."""
+    from symfd.ocp.structured import StructuredNlp
+
+    w = ca.MX.sym("w", 3)
+    nlp = StructuredNlp("chain", w, 2, [_block([[0, 1], [1, 2]], [[0, 1]])])
+    lam = np.array([0.5, -2.0])
+    (hess,) = nlp.hessian_function().call([[1.0, 2.0, 3.0], [], 3.0, lam])
+    # L = 3 (w0^2 + w1^2) + 0.5 w0 w1 - 2 w1 w2
+    expected = np.array([[6.0, 0.5, 0.0], [0.0, 6.0, -2.0], [0.0, 0.0, 0.0]])
+    assert np.array_equal(np.array(ca.densify(hess)), expected)
+    g, jac = nlp.jacobian_function().call([[1.0, 2.0, 3.0], []])
+    assert np.array_equal(np.array(g).ravel(), [2.0, 6.0])
+    assert np.array_equal(np.array(ca.densify(jac)), [[2.0, 1.0, 0.0], [0.0, 3.0, 2.0]])
+    f, grad = nlp.gradient_function().call([[1.0, 2.0, 3.0], []])
+    assert float(f) == 5.0 and np.array_equal(np.array(grad).ravel(), [2.0, 4.0, 0.0])
+
+
+@pytest.mark.parametrize(("variables", "rows", "match"), [
+    ([[0], [0]], [[0]], "instance 0 reads an NLP variable twice: expected distinct"),
+    ([[0], [5]], [[0]], "variable index outside 0..2"),
+    ([[0, 1], [1, 2]], [[0, 0]], "do not cover rows 0..1 exactly once"),
+    ([[0], [1], [2]], [[0]], r"variables of shape \(3, 1\): expected \(2, 1\)"),
+])
+def test_malformed_blocks_are_refused(variables, rows, match):
+    from symfd.ocp.structured import StructuredNlp
+
+    n_g = 2 if len(rows[0]) == 2 else 1
+    with pytest.raises(OcpSpecError, match=match):
+        StructuredNlp("bad", ca.MX.sym("w", 3), n_g, [_block(variables, rows)])
+
