@@ -181,7 +181,7 @@ class _BlockDerivatives:
         g, f = fun(z, c)
         base = fun.name()
         jac = ca.jacobian(g, z)
-        grad = ca.jacobian(f, z)
+        grad = ca.gradient(f, z).T
         hess = ca.triu(ca.hessian(sigma * f + ca.dot(lam, g), z)[0])
         self.jac_rows, self.jac_cols = _pattern(jac)
         _, self.grad_cols = _pattern(grad)
