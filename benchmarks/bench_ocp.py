@@ -17,9 +17,17 @@ MUMPS). The ``per iteration`` rows divide each solve time by its iteration count
 rtol = atol = 1e-10; speeds per 100 m/s, lengths per 1000 m, angles in rad), the
 honest measure of the transcription error. ``<callback>_share`` is the share of
 the solve's wall clock in each Ipopt callback (objective, constraints, their
-gradient and Jacobian, the Lagrangian Hessian; CasADi's solver statistics).
-The 6-DOF heading reversal also has the baseline of the same NLP with every
-function expanded to SX (``casadi.expand``): faster per iteration, slower to build.
+gradient and Jacobian, the Lagrangian Hessian; CasADi's solver statistics, wall
+clock; ``_<callback>_ms_per_call`` and ``_<callback>_proc_ms_per_call`` are the
+time per call by the wall and the process clock).
+
+symfd gives Ipopt the derivatives of the NLP as per-interval blocks (SX Jacobian
+and Hessian blocks of each interval's function, mapped over the mesh and scattered
+into the global sparsity; :mod:`symfd.ocp.structured`). The 6-DOF heading reversal
+has two baselines of the same NLP in the same run: CasADi differentiating the
+whole NLP graph itself (``derivatives="casadi"``, MX: symfd's path before the
+blocks) and the whole NLP expanded to SX (``casadi.expand``, the plain CasADi SX
+formulation): faster per iteration than the MX graph, much slower to build.
 ``--quick`` solves the climb once on its small test mesh.
 """
 
@@ -51,20 +59,24 @@ CALLBACKS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
 def _callback_shares(nlp: Any, wall: float) -> dict[str, Any]:
-    """Share of the solve's wall clock in each NLP callback and its time per call [ms]."""
+    """Share of the solve's wall clock in each NLP callback and its time per call [ms]
+    (wall and process clock)."""
     stats = nlp.solver.stats()
     out: dict[str, Any] = {}
     for name in CALLBACKS:
         t, n = float(stats.get(f"t_wall_{name}", 0.0)), int(stats.get(f"n_call_{name}", 0))
         out[f"{name}_share"] = round(t / wall, 3)
         out[f"_{name}_ms_per_call"] = 1e3 * t / max(n, 1)
+        out[f"_{name}_proc_ms_per_call"] = 1e3 * float(stats.get(f"t_proc_{name}", 0.0)) / max(
+            n, 1)
     return out
 
 
 def _rows(row: str, problem: Any, transcription: Any, guess: Any, repeats: int,
-          note: str, options: Any = None) -> tuple[list[Result], Any]:
-    """A 'solve' row and a 'per iteration' row; also the last result."""
-    nlp = transcription.build(problem, solver_options=options)
+          note: str, options: Any = None, derivatives: str = "blocks"
+          ) -> tuple[list[Result], Any]:
+    """A 'solve' row, a 'per iteration' row and a 'build' row; also the last result."""
+    nlp = transcription.build(problem, solver_options=options, derivatives=derivatives)
     times, results = measure_each(lambda: nlp.solve(guess), repeats)
     last = results[-1]
     iterations = [r.iterations for r in results]
@@ -79,7 +91,9 @@ def _rows(row: str, problem: Any, transcription: Any, guess: Any, repeats: int,
     rows = [Result(row, times, unit="solve", note=f"{transcription.describe()}; {note}",
                    extra=extra),
             Result(f"{row} per iteration", per_iteration, unit="iteration",
-                   note=f"{statistics.median(iterations):g} iterations")]
+                   note=f"{statistics.median(iterations):g} iterations"),
+            Result(f"{row} build", [nlp.build_time_s], unit="build",
+                   note="symbolic transcription, derivative functions and nlpsol")]
     return rows, last
 
 
@@ -103,12 +117,17 @@ def _example_rows(name: str, quick: bool) -> list[Result]:
                       "from the default guess")
     if quick:
         return rows
-    if name == "heading_reversal":  # the baseline: the same NLP with SX-expanded functions
+    if name == "heading_reversal":  # the baselines: CasADi's own derivatives of the NLP
+        whole, _ = _rows(f"{prefix} collocation, CasADi AD", problem, tr["collocation"],
+                         None, repeats, "baseline: the same NLP, CasADi differentiates the "
+                         "whole MX graph", derivatives="casadi")
         expanded, _ = _rows(f"{prefix} collocation, SX-expanded", problem, tr["collocation"],
-                            None, repeats, "baseline: the same NLP, casadi expand=True",
-                            {"casadi.expand": True})
-        rows[1].baseline = (expanded[1].name,)
-        rows += expanded
+                            None, repeats, "baseline: the same NLP expanded to SX "
+                            "(casadi expand=True), CasADi's derivatives",
+                            {"casadi.expand": True}, derivatives="casadi")
+        for k in range(3):
+            rows[k].baseline = (whole[k].name, expanded[k].name)
+        rows += whole + expanded
     more, _ = _rows(f"{prefix} shooting", problem, tr["multiple shooting"],
                     Guess.from_result(col), repeats, "from the collocation solution")
     more[1].baseline = (f"{prefix} collocation per iteration",)

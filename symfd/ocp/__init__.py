@@ -19,7 +19,8 @@ problem (OCP); trim results serve as boundary conditions and initial guesses.
 
 Modules: :mod:`~symfd.ocp.problem` (the problem, its conditions, objective and
 guesses), :mod:`~symfd.ocp.transcription` (multiple shooting and collocation,
-the NLP and Ipopt), :mod:`~symfd.ocp.result` (the solution, diagnostics,
+the NLP and Ipopt), :mod:`~symfd.ocp.structured` (the NLP from per-interval
+derivative blocks), :mod:`~symfd.ocp.result` (the solution, diagnostics,
 re-simulation, plots), :mod:`~symfd.ocp.problem_file` (the TOML problem file of
 ``symfd optimize``) and :mod:`~symfd.ocp.command` (that command).
 """

@@ -25,6 +25,14 @@ problem overrides), defects by the state scales, path constraints by their bound
 Quaternion models: the state at every node after the first is projected onto the
 unit sphere (``x_{k+1} = P(F(x_k))``), so the solution stays on the manifold
 without redundant norm constraints.
+
+The NLP is written as blocks (:class:`BlockBuilder`): one small SX function for
+all the intervals (their dynamics constraints, the path constraints inside them,
+their part of the Lagrange integral), one for the path constraints at the nodes,
+one for the input rates, one each for the initial and final conditions and the
+Mayer term. :class:`~symfd.ocp.structured.StructuredNlp` differentiates each once
+and gives Ipopt the mapped and scattered derivative blocks, so building stays
+cheap and no derivative of the whole NLP graph is formed.
 """
 
 from __future__ import annotations
@@ -838,6 +846,6 @@ def _attitude_error(target: np.ndarray, e: Sequence[Any]) -> Any:
     return t0 * ev - e0 * tv - ca.cross(tv, ev)
 
 
-__all__ = ["Collocation", "INTEGRATORS", "MultipleShooting", "Row", "SCHEMES",
-           "TranscribedProblem", "Transcription", "collocation_coefficients",
-           "mesh_fractions"]
+__all__ = ["BlockBuilder", "Collocation", "DERIVATIVES", "Group", "INTEGRATORS",
+           "MultipleShooting", "Row", "SCHEMES", "TranscribedProblem", "Transcription",
+           "collocation_coefficients", "mesh_fractions"]
