@@ -165,3 +165,27 @@ def test_malformed_blocks_are_refused(variables, rows, match):
     with pytest.raises(OcpSpecError, match=match):
         StructuredNlp("bad", ca.MX.sym("w", 3), n_g, [_block(variables, rows)])
 
+
+
+@pytest.mark.parametrize(("aircraft", "attitude"), [("bizjet", "euler"),
+                                                    ("linear_example", "quaternion")])
+def test_holding_a_trim_is_optimal_and_returns_the_trim(aircraft, attitude):
+    """From a steady trim to the same state, min integral |u - u_trim|^2: the trim's own
+    controls are feasible at zero cost, so the optimum is the trim (from the trim solver).
+    Controls the trim leaves on a limit (the jet's flap) are held there, as an interior
+    point would only approach them to within its barrier parameter."""
+    model = model_of(aircraft, attitude=attitude)
+    start = trim(model, **LEVEL)
+    lower, upper = model.input_bounds()
+    on_limit = {n: v for (n, v), lo, hi in zip(start.inputs.items(), lower, upper, strict=True)
+                if v in (lo, hi)}
+    cost = " + ".join(f"({n} - {v!r})**2" for n, v in start.inputs.items())
+    problem = OptimalControlProblem(model, 4.0, ("integral", cost), initial=start,
+                                    final=start, envelope=False, input_bounds=on_limit)
+    result = problem.solve(Collocation(4))
+    assert result.success and abs(result.objective) < 1e-15
+    for name, value in start.inputs.items():
+        assert np.allclose(result.controls[name], value, rtol=0, atol=1e-7), name
+    for name, value in start.states.items():
+        if name not in ("x", "y"):
+            assert np.allclose(result.states[name], value, rtol=0, atol=1e-7), name
