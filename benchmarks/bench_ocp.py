@@ -13,7 +13,9 @@ plus ``nlpsol``); the timed unit is one ``TranscribedProblem.solve`` (wall clock
 the Ipopt call; ``function_s`` is the part spent evaluating the NLP functions and
 their exact first and second derivatives, the rest is Ipopt's own work, mostly
 MUMPS). The ``per iteration`` rows divide each solve time by its iteration count.
-``defect`` is the largest scaled re-simulation defect of the solution (CVODES,
+``cpu_ms_per_iteration`` is the same by the process clock (steadier than the
+wall clock on a machine shared with other work). ``defect`` is the largest scaled
+re-simulation defect of the solution (CVODES,
 rtol = atol = 1e-10; speeds per 100 m/s, lengths per 1000 m, angles in rad), the
 honest measure of the transcription error. ``<callback>_share`` is the share of
 the solve's wall clock in each Ipopt callback (objective, constraints, their
@@ -35,6 +37,7 @@ from __future__ import annotations
 
 import importlib.util
 import statistics
+import time
 from pathlib import Path
 from typing import Any
 
@@ -77,7 +80,15 @@ def _rows(row: str, problem: Any, transcription: Any, guess: Any, repeats: int,
           ) -> tuple[list[Result], Any]:
     """A 'solve' row, a 'per iteration' row and a 'build' row; also the last result."""
     nlp = transcription.build(problem, solver_options=options, derivatives=derivatives)
-    times, results = measure_each(lambda: nlp.solve(guess), repeats)
+    cpu: list[float] = []
+
+    def solve() -> Any:
+        start = time.process_time()
+        result = nlp.solve(guess)
+        cpu.append(time.process_time() - start)
+        return result
+
+    times, results = measure_each(solve, repeats)
     last = results[-1]
     iterations = [r.iterations for r in results]
     n_var, n_con = nlp.size
@@ -86,6 +97,8 @@ def _rows(row: str, problem: Any, transcription: Any, guess: Any, repeats: int,
              "function_s": last.stats["function_time_s"], "status": last.stats["status"],
              "variables": n_var, "constraints": n_con, "_t_final_s": last.t_final,
              "_iterations_each": iterations,
+             "cpu_ms_per_iteration": round(1e3 * statistics.median(
+                 [c / max(n, 1) for c, n in zip(cpu, iterations, strict=True)]), 2),
              **_callback_shares(nlp, last.stats["solve_time_s"])}
     per_iteration = [t / max(n, 1) for t, n in zip(times, iterations, strict=True)]
     rows = [Result(row, times, unit="solve", note=f"{transcription.describe()}; {note}",
@@ -111,7 +124,7 @@ def _example_rows(name: str, quick: bool) -> list[Result]:
     mod = _example(name)
     problem = mod.build_problem()
     tr = transcriptions(*_mesh(mod, quick))
-    repeats = 1 if quick else (3 if name == "min_time_climb" else 2)
+    repeats = 1 if quick else (2 if name == "pullup" else 3)
     prefix = f"ocp: {name}"
     rows, col = _rows(f"{prefix} collocation", problem, tr["collocation"], None, repeats,
                       "from the default guess")
