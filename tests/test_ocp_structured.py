@@ -155,7 +155,8 @@ def test_shared_variables_sum_their_hessian_blocks():
 @pytest.mark.parametrize(("variables", "rows", "match"), [
     ([[0], [0]], [[0]], "instance 0 reads an NLP variable twice: expected distinct"),
     ([[0], [5]], [[0]], "variable index outside 0..2"),
-    ([[0, 1], [1, 2]], [[0, 0]], "do not cover rows 0..1 exactly once"),
+    ([[0, 1], [1, 2]], [[0, 0]], "expected the blocks' constraint rows to cover rows 0..1 "
+                                 "exactly once, got 2 rows of which 1 distinct"),
     ([[0], [1], [2]], [[0]], r"variables of shape \(3, 1\): expected \(2, 1\)"),
 ])
 def test_malformed_blocks_are_refused(variables, rows, match):

@@ -75,11 +75,12 @@ class StructuredNlp:
             _check_block(b, n_w, n_g)
         covered = np.concatenate([b.rows.ravel(order="F") for b in self.blocks] or [[]])
         if not np.array_equal(np.sort(covered), np.arange(n_g)):
-            raise OcpSpecError(f"{name}: the blocks' constraint rows do not cover rows "
-                               f"0..{n_g - 1} exactly once (internal error)")
+            raise OcpSpecError(f"{name}: expected the blocks' constraint rows to cover rows "
+                               f"0..{n_g - 1} exactly once, got {covered.size} rows of which "
+                               f"{np.unique(covered).size} distinct")
         self._g_order = np.argsort(covered.astype(int), kind="stable")
         self.p = ca.MX.sym("p", 0, 1)
-        self._parts = [_BlockDerivatives(name, b) for b in self.blocks]
+        self._parts = [_BlockDerivatives(b) for b in self.blocks]
         self._z = [self._instance_values(b) for b in self.blocks]
         self.f, self.g = self._values([part.values(z) for part, z in self._pairs()])
 
@@ -171,7 +172,7 @@ class StructuredNlp:
 class _BlockDerivatives:
     """A block function's Jacobian, gradient and Lagrangian-Hessian nonzeros, mapped."""
 
-    def __init__(self, name: str, block: Block) -> None:
+    def __init__(self, block: Block) -> None:
         fun, m = block.function, block.instances
         sym = ca.SX.sym if fun.is_a("SXFunction") else ca.MX.sym
         nz, nc, ng = (block.variables.shape[0], block.constants.shape[0],
