@@ -111,8 +111,10 @@ def test_derivatives_cost_no_more_than_the_plain_sx_expanded_nlp():
     args = [[w, [], 1.0, lam], [w, []]]
     mine = _fastest_call_s([nlp.solver.get_function(n) for n in names], args)
     theirs = _fastest_call_s(baseline, args)
-    for name, a, b in zip(names, mine, theirs, strict=True):
-        assert a <= 1.5 * b, f"{name}: {1e3 * a:.2f} ms against {1e3 * b:.2f} ms expanded"
+    # one Hessian and one Jacobian per Ipopt iteration
+    assert sum(mine) <= 1.25 * sum(theirs), (
+        f"Hessian + Jacobian: {1e3 * sum(mine):.2f} ms against {1e3 * sum(theirs):.2f} ms "
+        "expanded")
     assert nlp.build_time_s < 0.25 * plain_build
 
 
