@@ -118,6 +118,8 @@ class JSBSimAero:
     b_ft, cbar_ft, area_ft2 : reference span, chord [ft] and area [ft^2]
     cg : default c.g. from the aerodynamic reference point, body axes [m]
     assumptions : the approximations made when the aircraft was imported (text)
+    engines : the propulsion whose ``properties(inp)`` (propeller thrust coefficient,
+        induced velocity, ...) the functions may read, or None
     """
 
     def __init__(self, forces: tuple[AxisFunctions, ...], moments: tuple[AxisFunctions, ...],
@@ -126,7 +128,7 @@ class JSBSimAero:
                  control_properties: Mapping[str, tuple[str, float, bool]],
                  setting_properties: Mapping[str, str], b_ft: float, cbar_ft: float,
                  area_ft2: float, cg: tuple[float, float, float],
-                 assumptions: tuple[str, ...] = ()) -> None:
+                 assumptions: tuple[str, ...] = (), engines: Any = None) -> None:
         self.forces = forces
         self.moments = moments
         self.force_axes = force_axes
@@ -138,6 +140,7 @@ class JSBSimAero:
         self.b_ft, self.cbar_ft, self.area_ft2 = b_ft, cbar_ft, area_ft2
         self.cg = tuple(float(c) for c in cg)
         self.assumptions = tuple(assumptions)
+        self.engines = engines
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties known before any function runs (air data, controls, settings)."""
@@ -150,6 +153,8 @@ class JSBSimAero:
             props[prop] = bk.fabs(value) if magnitude else value
         for prop, setting in self.setting_properties.items():
             props[prop] = inp.settings[setting]
+        if self.engines is not None:
+            props.update(self.engines.properties(inp))
         return props
 
     def _resolver(self, props: dict[str, Scalar]) -> Any:

@@ -48,6 +48,7 @@ from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
 from symfd.jsbsim.functions import UnsupportedConstructError, properties_read
+from symfd.jsbsim.piston import PISTON_ASSUMPTION, PistonPropulsion, build_piston_propulsion
 from symfd.jsbsim.propulsion import THROTTLE, Turbine, TurbinePropulsion, thruster_direction
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
 
@@ -382,13 +383,42 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
                    direction=thruster_direction(angles["pitch"], angles["yaw"]))
 
 
+def _pistons(engines: list[Node], folders: list[Path], rp: np.ndarray
+             ) -> PistonPropulsion | str | None:
+    """Piston propulsion if every engine is a piston engine with a propeller, why not if
+    one of them is unsupported, None if they are not all piston engines."""
+    found, positions = [], []
+    for engine in engines:
+        spec = parse_xml(resolve_include(engine.attrib.get("file", ""), folders, ".xml",
+                                         engine.where))
+        thruster = engine.find("thruster")
+        if spec.tag != "piston_engine" or thruster is None:
+            return None
+        prop = parse_xml(resolve_include(thruster.attrib.get("file", ""), folders, ".xml",
+                                         thruster.where))
+        if prop.tag != "propeller":
+            return f"engine {spec.attrib.get('file')} ({engine.where}) drives a <{prop.tag}>"
+        found.append((spec, prop, thruster))
+        positions.append(tuple(_to_body(_location(thruster.find("location"), thruster.where)
+                                        - rp)))
+    try:
+        return build_piston_propulsion(found, positions, THROTTLE) if found else None
+    except UnsupportedConstructError as exc:
+        return f"{exc.construct} ({exc.where})"
+
+
 def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geometry,
-                assumptions: list[str]) -> TurbinePropulsion | None:
-    """Turbine propulsion if every engine is a supported turbine, else None (recorded)."""
+                assumptions: list[str]) -> TurbinePropulsion | PistonPropulsion | None:
+    """Turbine or piston propulsion if every engine is supported, else None (recorded)."""
     section = root.find("propulsion")
     engines = section.findall("engine") if section is not None else []
+    pistons = _pistons(engines, folders, rp)
+    if isinstance(pistons, PistonPropulsion):
+        assumptions.append(PISTON_ASSUMPTION.format(n=len(pistons.engines), throttle=THROTTLE))
+        return pistons
     turbines = [_turbine(e, folders, rp) for e in engines]
-    problems = [t for t in turbines if isinstance(t, str)]
+    problems = [pistons] if isinstance(pistons, str) else [t for t in turbines
+                                                            if isinstance(t, str)]
     if not engines or problems:
         assumptions.append("propulsion not imported: no thrust ("
                            + ("; ".join(problems) if problems else "no engines") + ")")
@@ -428,7 +458,8 @@ def _reference_condition(mass: float, geometry: Geometry) -> dict[str, float]:
     return {"altitude": REFERENCE_ALTITUDE, "airspeed": speed}
 
 
-def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting]) -> None:
+def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting],
+             states: tuple[str, ...] = ()) -> None:
     """Evaluate the model once on symbols, so that an unsupported construct is reported by
     name here (and not inside the role inference of the aircraft)."""
     sym = ca.SX.sym
@@ -436,7 +467,8 @@ def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting]
                     q=sym("q"), r=sym("r"), mach=sym("mach"), density=sym("rho"),
                     speed_of_sound=sym("a"), qbar=sym("qbar"), altitude=sym("h"),
                     controls={c.name: sym(c.name) for c in controls},
-                    settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3))
+                    settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3),
+                    states={n: sym(n) for n in states})
     model.evaluate(inp)
 
 
@@ -492,11 +524,13 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
     model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
                        constants, control_props, setting_props, geometry.b / FT,
                        geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
-                       tuple(assumptions))
+                       tuple(assumptions),
+                       propulsion if isinstance(propulsion, PistonPropulsion) else None)
     if propulsion is not None:
         controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=1.0, role="thrust",
                                 description="JSBSim fcs/throttle-pos-norm of every engine"))
-    _dry_run(model, controls, settings)
+    _dry_run(model, controls, settings, tuple(v.name for v in getattr(
+        propulsion, "state_variables", ())))
     name = root.attrib.get("name", path.stem)
     aircraft = Aircraft(name=name, mass=mass, inertia=inertia, geometry=geometry,
                         controls=controls, settings=settings, aero=model, propulsion=propulsion,

@@ -87,7 +87,8 @@ def flight_state(model: Model, c: dict[str, Any], alpha: Any, phi: Any, theta: A
     else:
         t = dcm_from_euler(phi, theta, psi)
         values.update({f"h{i + 1}{j + 1}": t[i, j] for i in range(3) for j in range(3)})
-    return ca.vertcat(*[values.get(n, 0.0) for n in states])
+    start = getattr(getattr(model.aircraft, "propulsion", None), "state_guess", {})
+    return ca.vertcat(*[values.get(n, start.get(n, 0.0)) for n in states])
 
 
 def _secant(fun: Callable[[Any], Any], a: float, b: float, lo: float, hi: float) -> Any:
