@@ -48,7 +48,12 @@ from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
 from symfd.jsbsim.functions import UnsupportedConstructError, properties_read
-from symfd.jsbsim.piston import PISTON_ASSUMPTION, PistonPropulsion, build_piston_propulsion
+from symfd.jsbsim.piston import (
+    PISTON_ASSUMPTION,
+    PistonPropulsion,
+    build_piston_propulsion,
+    mixture_function,
+)
 from symfd.jsbsim.propulsion import THROTTLE, Turbine, TurbinePropulsion, thruster_direction
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
 
@@ -383,7 +388,7 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
                    direction=thruster_direction(angles["pitch"], angles["yaw"]))
 
 
-def _pistons(engines: list[Node], folders: list[Path], rp: np.ndarray
+def _pistons(root: Node, engines: list[Node], folders: list[Path], rp: np.ndarray
              ) -> PistonPropulsion | str | None:
     """Piston propulsion if every engine is a piston engine with a propeller, why not if
     one of them is unsupported, None if they are not all piston engines."""
@@ -402,7 +407,8 @@ def _pistons(engines: list[Node], folders: list[Path], rp: np.ndarray
         positions.append(tuple(_to_body(_location(thruster.find("location"), thruster.where)
                                         - rp)))
     try:
-        return build_piston_propulsion(found, positions, THROTTLE) if found else None
+        return build_piston_propulsion(found, positions, THROTTLE,
+                                       mixture_function(root)) if found else None
     except UnsupportedConstructError as exc:
         return f"{exc.construct} ({exc.where})"
 
@@ -412,9 +418,12 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
     """Turbine or piston propulsion if every engine is supported, else None (recorded)."""
     section = root.find("propulsion")
     engines = section.findall("engine") if section is not None else []
-    pistons = _pistons(engines, folders, rp)
+    pistons = _pistons(root, engines, folders, rp)
     if isinstance(pistons, PistonPropulsion):
-        assumptions.append(PISTON_ASSUMPTION.format(n=len(pistons.engines), throttle=THROTTLE))
+        mixture = ("1" if pistons.mixture is None else
+                   f"from the automatic mixture control ({pistons.mixture.where})")
+        assumptions.append(PISTON_ASSUMPTION.format(n=len(pistons.engines), throttle=THROTTLE,
+                                                    mixture=mixture))
         return pistons
     turbines = [_turbine(e, folders, rp) for e in engines]
     problems = [pistons] if isinstance(pistons, str) else [t for t in turbines

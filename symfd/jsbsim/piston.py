@@ -23,9 +23,11 @@ speed ``N = gear ratio x propeller RPM``, mean piston speed ``S = N stroke / 360
 with the file's constants and JSBSim's defaults (``Z_airbox``, ``Z_throttle`` and
 the ISFC derived as in the ``FGPiston`` constructor, ``ME`` the ``MIXTURE`` table
 or JSBSim's default one), ``p_ram = p + ram_air_factor (p_t - p)``, ``p_t`` the
-pitot total pressure. The mixture is 1 and both magnetos are on (JSBSim's
-``propulsion/set-running``); the manifold pressure has no lag (steady state); the
-engine is running whatever the RPM (JSBSim stops it below 0.8 idle RPM).
+pitot total pressure. The mixture is 1 (JSBSim's ``propulsion/set-running``), or
+the aircraft's automatic mixture control (an ``<fcs_function>`` of the air
+data writing ``fcs/mixture-cmd-norm``); both magnetos are on; the manifold
+pressure has no lag (steady state); the engine is running whatever the RPM (JSBSim
+stops it below 0.8 idle RPM).
 
 **Propeller** (fixed pitch): with ``n`` [rev/s], ``J = V_x / (n D)``, ``V_x`` the
 air velocity along the thruster axis at the c.g. (the rotation-induced velocity at
@@ -56,7 +58,7 @@ from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
 from symfd.errors import AircraftError, UnsupportedConstructError
 from symfd.jsbsim.aero import FT, LBF, PSF, SLUG
-from symfd.jsbsim.functions import _grid_1d, interp1
+from symfd.jsbsim.functions import _grid_1d, evaluate, interp1, properties_read
 from symfd.jsbsim.xmlsafe import Node
 from symfd.model import Variable
 
@@ -75,6 +77,9 @@ R_PISTON = 287.3
 """``FGPiston``'s gas constant of air [J/(kg K)]."""
 STANDARD_PRESSURE = 101320.73
 """``FGPiston``'s standard pressure [Pa]."""
+
+MIXTURE = "fcs/mixture-pos-norm"
+"""The mixture property [-] (1.3 x mixture is the sea-level equivalence ratio)."""
 
 _DEFAULT_MIXTURE = (
     [0.05, 0.05137, 0.05179, 0.0543, 0.05842, 0.06312, 0.06942, 0.07786, 0.08845, 0.0927,
@@ -377,7 +382,8 @@ class PropellerEngine:
         ct, cp = prop.coefficients(j, tip_mach)
         thrust = ct * rps * rps * d**4 * rho
         required = cp * rps**3 * d**5 * rho
-        power = self.engine.power_hp(rps * 60 * prop.gear_ratio, throttle, air) * HP_FTLBS
+        power = self.engine.power_hp(rps * 60 * prop.gear_ratio, throttle, air,
+                                     air[MIXTURE]) * HP_FTLBS
         area = 0.25 * d * d * math.pi
         v2 = local[0] * bk.fabs(local[0]) + 2.0 * thrust / (rho * area)
         induced = 0.5 * (-local[0] + bk.where(v2 > 0, bk.sqrt(bk.fabs(v2)),
@@ -462,24 +468,34 @@ class PistonPropulsion:
     """The propeller engines of an aircraft on one throttle (see the module docstring)."""
 
     def __init__(self, engines: tuple[PropellerEngine, ...], throttle: str,
-                 sources: tuple[tuple[Node, Node, Node], ...] = ()) -> None:
+                 sources: tuple[tuple[Node, Node, Node], ...] = (),
+                 mixture: Node | None = None) -> None:
         self.engines = engines
         self.throttle = throttle
         self.sources = sources
+        self.mixture = mixture
 
     @property
     def state_variables(self) -> tuple[Variable, ...]:
         """The propeller speeds, one per engine."""
         return tuple(e.state for e in self.engines)
 
-    @staticmethod
-    def air(inp: AeroInput) -> dict[str, Scalar]:
-        """JSBSim's ambient pressure [psf], temperature [R] and pitot total pressure [psf]
-        at ``inp`` (from the density and speed of sound, as symfd's atmospheres)."""
+    def air(self, inp: AeroInput) -> dict[str, Scalar]:
+        """JSBSim's ambient pressure [psf], temperature [R], pitot total pressure [psf]
+        (from the density and speed of sound, as symfd's atmospheres) and the mixture
+        ``fcs/mixture-pos-norm`` (:attr:`mixture`'s function of these, else 1) at ``inp``."""
         temperature = inp.speed_of_sound**2 / (GAMMA * R_AIR)
         pressure = inp.density * R_AIR * temperature
-        return {"atmosphere/P-psf": pressure / PSF, "atmosphere/T-R": temperature * 1.8,
-                "propulsion/pt-lbs_sqft": _total_pressure(inp.mach, pressure) / PSF}
+        out = {"atmosphere/P-psf": pressure / PSF, "atmosphere/T-R": temperature * 1.8,
+               "propulsion/pt-lbs_sqft": _total_pressure(inp.mach, pressure) / PSF}
+
+        def resolve(name: str, node: Node) -> Scalar:
+            if name not in out:
+                raise UnsupportedConstructError(f"property {name!r} in the mixture", node.where)
+            return out[name]
+
+        out[MIXTURE] = 1.0 if self.mixture is None else evaluate(self.mixture, resolve)
+        return out
 
     @property
     def state_guess(self) -> dict[str, float]:
@@ -540,18 +556,34 @@ class PistonPropulsion:
 PISTON_ASSUMPTION = (
     "{n} piston engine(s) with fixed-pitch propeller(s) (FGPiston, FGPropeller) on one "
     "control {throttle!r} = every fcs/throttle-pos-norm: propeller speed a state "
-    "(propeller_speed_<i>, I_xx of the propeller), steady at trim; mixture 1, both magnetos, "
+    "(propeller_speed_<i>, I_xx of the propeller), steady at trim; mixture {mixture}, both "
+    "magnetos, "
     "manifold pressure without lag, engine running at any RPM; propeller inflow = the air "
     "velocity at the c.g. along the thruster axis (rotation-induced velocity neglected); "
     "reaction torque, P-factor and JSBSim's gyroscopic moment included")
 """The recorded assumption of an aircraft with :class:`PistonPropulsion`."""
 
 
+def mixture_function(root: Node) -> Node | None:
+    """The ``<function>`` of an ``<fcs_function>`` writing the mixture command or position
+    that reads only the air properties of :meth:`PistonPropulsion.air` (an automatic
+    mixture control, e.g. ``P / P_sl``), or None."""
+    air = {"atmosphere/P-psf", "atmosphere/T-R", "propulsion/pt-lbs_sqft"}
+    for node in root.iter():
+        outputs = {o.text.strip() for o in node.findall("output")}
+        if (node.tag == "fcs_function" and outputs & {MIXTURE, "fcs/mixture-cmd-norm"}
+                and node.find("function") is not None
+                and {p for p, _ in properties_read(node.find("function"))} <= air):
+            return node.find("function")
+    return None
+
+
 def build_piston_propulsion(engines: Sequence[tuple[Node, Node, Node]],
-                            positions: Sequence[Sequence[float]], throttle: str
-                            ) -> PistonPropulsion:
+                            positions: Sequence[Sequence[float]], throttle: str,
+                            mixture: Node | None = None) -> PistonPropulsion:
     """The propulsion of ``(piston_engine, propeller, thruster)`` elements at
-    ``positions`` (body axes from the reference point [m]), one throttle control.
+    ``positions`` (body axes from the reference point [m]), one throttle control, the
+    mixture function (:func:`mixture_function`) or None (mixture 1).
 
     Raises
     ------
@@ -559,4 +591,4 @@ def build_piston_propulsion(engines: Sequence[tuple[Node, Node, Node]],
         As :func:`propeller_engine`.
     """
     built = tuple(propeller_engine(i, *nodes, positions[i]) for i, nodes in enumerate(engines))
-    return PistonPropulsion(built, throttle, tuple(tuple(n) for n in engines))
+    return PistonPropulsion(built, throttle, tuple(tuple(n) for n in engines), mixture)
