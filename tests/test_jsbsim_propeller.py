@@ -6,14 +6,18 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 from scipy.optimize import brentq
-from test_jsbsim_import import _sandbox, _symfd_input
+from test_jsbsim_import import _G_FT, _jsbsim_level_trim, _sandbox, _symfd_input
 
+from symfd.atmosphere import ConstantAtmosphere
+from symfd.eom import build_model
 from symfd.jsbsim import import_jsbsim
-from symfd.jsbsim.aero import FT, LBF
+from symfd.jsbsim.aero import FT, LBF, SLUG
 from symfd.jsbsim.piston import MIXTURE
+from symfd.trim import trim
 
 jsbsim = pytest.importorskip("jsbsim")
 
@@ -97,3 +101,114 @@ def test_engine_and_propeller_equal_jsbsim_steady_state(piston_pair, h_ft, speed
     np.testing.assert_allclose(np.ravel(force), ref_f, rtol=1e-9, atol=1e-9 * abs(ref_f).max())
     np.testing.assert_allclose(np.ravel(moment), ref_m, rtol=1e-9,
                                atol=1e-9 * abs(ref_m).max())
+
+
+
+_LATERAL = {"c172x": ("effective_aileron_pos", "rudder_pos_rad"),
+            "c172r": ("left_aileron_pos_rad", "rudder_pos_rad")}
+"""The roll and yaw controls JSBSim's full trim moves (with phi), per aircraft."""
+
+
+def _residual(model, aircraft, result, speed, lateral):
+    """(u, v, w, p, q, r, Omega)-dot of the Euler model over z = (alpha, elevator, throttle,
+    Omega, aileron, rudder, phi) at ``speed`` with sideslip ``beta`` and pitch attitude
+    ``atan(cos phi tan alpha) + dtheta`` (level flight when beta = dtheta = 0), the other
+    inputs as in ``result``."""
+    states, inputs = list(model.states.names), list(model.inputs.names)
+    prop = aircraft.propulsion.engines[0].state.name
+    z, beta, dtheta = ca.SX.sym("z", 7), ca.SX.sym("beta"), ca.SX.sym("dtheta")
+    x = ca.SX(ca.DM(result.x))
+    cb = ca.cos(beta)
+    for name, value in (("u", speed * ca.cos(z[0]) * cb), ("v", speed * ca.sin(beta)),
+                        ("w", speed * ca.sin(z[0]) * cb),
+                        ("theta", ca.atan(ca.cos(z[6]) * ca.tan(z[0])) + dtheta),
+                        ("phi", z[6]), (prop, z[3])):
+        x[states.index(name)] = value
+    u = ca.SX(ca.DM(result.u))
+    for name, k in (("elevator_pos_rad", 1), ("throttle", 2), (lateral[0], 4),
+                    (lateral[1], 5)):
+        u[inputs.index(name)] = z[k]
+    xdot = model.f(x, u, result.p)
+    r = ca.vertcat(*(xdot[states.index(k)] for k in ("u", "v", "w", "p", "q", "r", prop)))
+    args, names = [z, beta, dtheta], ["z", "beta", "dtheta"]
+    return (ca.Function("trim_residual", args, [r], names, ["r"]),
+            ca.Function("trim_jacobian", args, [ca.jacobian(r, z)], names, ["J"]))
+
+
+def _jsbsim_input_accelerations(fdm, aircraft):
+    """The body accelerations [m/s^2, rad/s^2] that JSBSim's inputs symfd's model does not
+    take add at JSBSim's state: its leftover alphadot and betadot (~1e-6 rad/s after its
+    trim) through the aerodynamics (symfd's steady model has them 0), and its air
+    temperature, pressure and pitot pressure through the engine power (symfd's come
+    from the speed of sound with its own gas constant, 3.5e-6 from JSBSim's)."""
+    inp, fixed = _symfd_input(fdm, aircraft)
+    g = fdm.get_property_value
+    prop = aircraft.propulsion
+    inp = type(inp)(**{**inp.__dict__, "states": {prop.engines[0].state.name: g(
+        "propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60}})
+    steady = {**fixed, "aero/alphadot-rad_sec": 0.0, "aero/betadot-rad_sec": 0.0}
+    loads = []
+    for over in (fixed, steady):
+        f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, over)
+        loads.append((np.add(f_rp, f_cg) * LBF, (np.asarray(m_rp) - np.cross(
+            np.asarray(inp.cg) / FT, f_rp)) * LBF * FT))
+    d_force, d_moment = loads[0][0] - loads[1][0], loads[0][1] - loads[1][1]
+    jsbsim_air = {k: g(k) for k in _AIR}
+    (f1, m1), (f0, m0) = prop.thrust(inp, jsbsim_air), prop.thrust(inp)
+    d_force = d_force + np.ravel(f1) - np.ravel(f0)
+    d_moment = d_moment + np.ravel(m1) - np.ravel(m0)
+    return np.concatenate([d_force / aircraft.mass, np.linalg.solve(aircraft.inertia,
+                                                                    d_moment)])
+
+
+@pytest.mark.parametrize("h_ft, mach", [(4000.0, 0.16), (1500.0, 0.13)])
+def test_level_trim_with_propeller_agrees_with_jsbsim_trim(piston_pair, tmp_path, h_ft, mach):
+    """symfd's level trim with beta = 0 and phi free against JSBSim's full do_trim (alpha,
+    throttle, pitch trim, phi, aileron, rudder; beta held 0) on a non-rotating sphere, as
+    test_jsbsim_import's turbine trims: the propeller torque and P-factor make both roll
+    the wings by a few milliradians against aileron. (1) At JSBSim's trimmed state (its
+    propeller RPM included) symfd's body accelerations plus the effect of JSBSim's
+    leftover alphadot/betadot equal JSBSim's reported ones; (2) symfd's trim (alpha,
+    elevator, throttle, Omega, aileron, rudder, phi) differs from JSBSim's by the Newton
+    step -J^-1 r of the residual r that JSBSim's trim tolerance (1e-3 ft/s^2, 1e-4
+    rad/s^2) leaves. r's last row is dOmega/dt: JSBSim's engine march converges to
+    round-off, but symfd's temperature (from the speed of sound with its gas constant)
+    is 3.5e-6 from JSBSim's, which moves the engine power by as much."""
+    fdm, imported = piston_pair
+    aircraft = imported.aircraft
+    lateral = _LATERAL[imported.source.stem]
+    _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
+    g = fdm.get_property_value
+    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
+                             speed_of_sound=g("atmosphere/a-fps") * FT)
+    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
+    speed = g("velocities/vt-fps") * FT
+    inp, _ = _symfd_input(fdm, aircraft)
+    held = {n: v for n, v in inp.controls.items()
+            if n not in ("elevator_pos_rad", "throttle", *lateral)}
+    result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed,
+                  fix={**held, "v": 0.0}, free=["phi"])
+    residual, jacobian = _residual(model, aircraft, result, speed, lateral)
+    prop = aircraft.propulsion.engines[0].state.name
+    z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm[0]"),
+           g("propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60,
+           inp.controls[lateral[0]], inp.controls[lateral[1]], g("attitude/phi-rad")]
+    states, inputs = list(model.states.names), list(model.inputs.names)
+    z_s = [result.outputs["alpha"], *(result.u[inputs.index(n)] for n in (
+        "elevator_pos_rad", "throttle")), result.x[states.index(prop)],
+        *(result.u[inputs.index(n)] for n in lateral), result.x[states.index("phi")]]
+    # JSBSim's exact state: its leftover sideslip (~1e-7 rad) and flight-path angle
+    exact = (g("aero/beta-rad"), g("attitude/theta-rad") - math.atan(
+        math.cos(z_j[6]) * math.tan(z_j[0])))
+    r_exact = residual(z_j, *exact).full().ravel()
+    reported = [g(f"accelerations/{k}dot-ft_sec2") * FT for k in "uvw"] + [
+        g(f"accelerations/{k}dot-rad_sec2") for k in "pqr"]
+    # to 3e-7 (3000 times below JSBSim's trim tolerance): the body rates agree to round-off,
+    # a few 1e-8 g remain in w_dot (JSBSim's gravity on its sphere against the constant
+    # g read from it, as in test_jsbsim_import's turbine trims)
+    np.testing.assert_allclose(r_exact[:6] + _jsbsim_input_accelerations(fdm, aircraft),
+                               reported, rtol=0, atol=3e-7)
+    r_j = residual(z_j, 0.0, 0.0).full().ravel()  # the level-flight residual of JSBSim's trim
+    assert all(abs(r_j[:3]) < 1e-3 * FT) and all(abs(r_j[3:6]) < 1e-4)
+    step = -np.linalg.solve(jacobian(z_j, 0.0, 0.0).full(), r_j)
+    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)

@@ -55,8 +55,8 @@ what was expected.
     Or ``kind* = "tables"``: coefficients as sums of terms of tables
     (:mod:`symfd.aircraft.table_aero`, :mod:`symfd.aircraft.gridded`); CSV files
     named by tables must lie in the aircraft file's folder. Or ``kind* = "jsbsim"``
-    (with ``[propulsion] kind = "jsbsim_turbines"``): an imported JSBSim aircraft,
-    its function trees as data (:mod:`symfd.jsbsim.tomlfile`).
+    (with ``[propulsion] kind = "jsbsim_turbines"`` or ``"jsbsim_pistons"``): an
+    imported JSBSim aircraft, its function trees as data (:mod:`symfd.jsbsim.tomlfile`).
 ``[trim]`` (optional)
     ``effectors``: names of the controls a longitudinal trim adjusts by default
     (default: the pitch and thrust effectors);
@@ -147,7 +147,8 @@ _REQUIRED_SECTIONS = ("aircraft", "mass", "geometry", "controls", "aero")
 AERO_KINDS: tuple[str, ...] = ("linear", "python", "tables", "jsbsim")
 """Values of ``[aero] kind``."""
 
-PROPULSION_KINDS: tuple[str, ...] = ("throttle", "tables", "propeller", "jsbsim_turbines")
+PROPULSION_KINDS: tuple[str, ...] = ("throttle", "tables", "propeller", "jsbsim_turbines",
+                                     "jsbsim_pistons")
 """Values of ``[propulsion] kind``."""
 
 _DATA_PACKAGE = "symfd"
@@ -358,6 +359,10 @@ def _read_propulsion(r: _Reader, data: Any, controls: Sequence[Control],
         from symfd.jsbsim.tomlfile import read_jsbsim_turbines
 
         return read_jsbsim_turbines(data, r.fail, geometry, r.source)
+    if kind == "jsbsim_pistons":
+        from symfd.jsbsim.tomlfile import read_jsbsim_pistons
+
+        return read_jsbsim_pistons(data, r.fail, r.source)
     if kind != "throttle":
         read = read_table_propulsion if kind == "tables" else read_propeller
         return read(data, r.fail, geometry, controls, settings, _folder(r))
@@ -572,6 +577,7 @@ def _read_aero(
     geometry: Geometry,
     controls: Sequence[Control],
     settings: Sequence[Setting],
+    propulsion: Any = None,
 ) -> Any:
     if not isinstance(data, Mapping):
         r.fail("aero", f"expected a table, got {data!r}")
@@ -588,7 +594,7 @@ def _read_aero(
         from symfd.jsbsim.tomlfile import read_jsbsim_aero
 
         names = [c.name for c in controls] + [s.name for s in settings]
-        return read_jsbsim_aero(data, r.fail, geometry, names, r.source)
+        return read_jsbsim_aero(data, r.fail, geometry, names, r.source, propulsion)
     r.fail("aero.kind", f"unknown aero model kind {kind!r}; expected one of {AERO_KINDS}")
 
 
@@ -683,7 +689,7 @@ def parse_aircraft(
         _read_propulsion(r, data["propulsion"], controls, geometry, settings)
         if "propulsion" in data else None
     )
-    aero = _read_aero(r, data["aero"], geometry, controls, settings)
+    aero = _read_aero(r, data["aero"], geometry, controls, settings, propulsion)
     trim, reference = _read_trim(r, data.get("trim", {}), controls)
     limits = _read_limits(r, data.get("limits", {}))
     handling = (_read_handling_qualities(r, data["handling_qualities"])

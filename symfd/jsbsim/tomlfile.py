@@ -22,10 +22,12 @@ import numpy as np
 
 from symfd.aircraft import Aircraft
 from symfd.jsbsim.aero import AxisFunctions, JSBSimAero
+from symfd.jsbsim.piston import PistonPropulsion, build_piston_propulsion
 from symfd.jsbsim.propulsion import Turbine, TurbinePropulsion
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_turbines", "tree_data"]
+__all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_pistons", "read_jsbsim_turbines",
+           "tree_data"]
 
 Fail = Any
 """``fail(field, message)``: raises a one-line AircraftError naming the field."""
@@ -110,6 +112,19 @@ def _aero(model: JSBSimAero, assumptions: Sequence[str]) -> dict[str, Any]:
     }
 
 
+def _pistons(propulsion: PistonPropulsion) -> list[str]:
+    head: dict[str, Any] = {"kind": "jsbsim_pistons", "throttle": propulsion.throttle}
+    if propulsion.mixture is not None:
+        head["mixture"] = tree_data(propulsion.mixture)
+    parts = [_table("propulsion", head)]
+    for e, (spec, prop, thruster) in zip(propulsion.engines, propulsion.sources, strict=True):
+        parts.append(_table("propulsion.engines", {
+            "engine": tree_data(spec), "propeller": tree_data(prop),
+            "thruster": tree_data(thruster), "position": [_q(x, "m") for x in e.position]},
+            True))
+    return parts
+
+
 def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) -> str:
     """The text of the symfd aircraft file of an imported JSBSim aircraft."""
     model = aircraft.aero
@@ -141,6 +156,8 @@ def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) 
                 "position": [_q(x, "m") for x in e.position],
                 "direction": [float(d) for d in e.direction],
                 "idle": tree_data(e.idle), "military": tree_data(e.military)}, True))
+    if isinstance(aircraft.propulsion, PistonPropulsion):
+        parts.extend(_pistons(aircraft.propulsion))
     parts.append(_table("aero", _aero(model, assumptions)))
     for axis in (*model.forces, *model.moments):
         parts.append(_table("aero.axes", {"name": axis.name,
@@ -173,8 +190,10 @@ def _lengths(values: Any, field: str, fail: Fail) -> tuple[float, float, float]:
 
 
 def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Sequence[str],
-                     source: str) -> JSBSimAero:
-    """The ``[aero] kind = "jsbsim"`` table of an aircraft file (see :func:`aircraft_toml`)."""
+                     source: str, propulsion: Any = None) -> JSBSimAero:
+    """The ``[aero] kind = "jsbsim"`` table of an aircraft file (see :func:`aircraft_toml`);
+    the functions read the engine properties of ``propulsion`` if it is a
+    :class:`~symfd.jsbsim.piston.PistonPropulsion`."""
     from symfd.jsbsim.aero import FT
 
     keys = ("kind", "force_axes", "moment_axes", "cg", "constants", "control_properties",
@@ -214,7 +233,8 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
         {k: float(v) for k, v in t["constants"].items()}, controls,
         {k: str(v) for k, v in t["setting_properties"].items()}, geometry.b / FT,
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
-        tuple(str(a) for a in t.get("assumptions", ())))
+        tuple(str(a) for a in t.get("assumptions", ())),
+        propulsion if isinstance(propulsion, PistonPropulsion) else None)
     return model
 
 
@@ -237,3 +257,21 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
     return TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
+
+
+def read_jsbsim_pistons(t: Mapping[str, Any], fail: Fail, source: str) -> PistonPropulsion:
+    """The ``[propulsion] kind = "jsbsim_pistons"`` table of an aircraft file: each engine's
+    ``<piston_engine>``, ``<propeller>`` and ``<thruster>`` elements as data."""
+    _keys(t, "propulsion", fail, ("kind", "throttle", "engines"), ("mixture",))
+    if t["throttle"] != "throttle":
+        fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
+    nodes, positions = [], []
+    for i, e in enumerate(t["engines"]):
+        field = f"propulsion.engines[{i}]"
+        _keys(e, field, fail, ("engine", "propeller", "thruster", "position"))
+        nodes.append(tuple(data_tree(e[k], f"{field}.{k}", fail, source)
+                           for k in ("engine", "propeller", "thruster")))
+        positions.append(_lengths(e["position"], f"{field}.position", fail))
+    mixture = (data_tree(t["mixture"], "propulsion.mixture", fail, source)
+               if "mixture" in t else None)
+    return build_piston_propulsion(nodes, positions, "throttle", mixture)
