@@ -212,3 +212,101 @@ def test_level_trim_with_propeller_agrees_with_jsbsim_trim(piston_pair, tmp_path
     assert all(abs(r_j[:3]) < 1e-3 * FT) and all(abs(r_j[3:6]) < 1e-4)
     step = -np.linalg.solve(jacobian(z_j, 0.0, 0.0).full(), r_j)
     np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+
+
+def _pair(name, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp(f"ab_{name}")
+    xml = _sandbox(name, tmp)
+    fdm = jsbsim.FGFDMExec(str(tmp), None)
+    fdm.set_debug_level(0)
+    assert fdm.load_model(name)
+    return fdm, import_jsbsim(xml)
+
+
+@pytest.fixture(scope="module")
+def f16_pair(tmp_path_factory):
+    """(JSBSim FGFDMExec, symfd import) of the f16: one F100 with augmethod 2 (its FCS
+    doubles the throttle command into fcs/throttle-pos-norm, 0 to 2)."""
+    return _pair("f16", tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def xb70_pair(tmp_path_factory):
+    """(JSBSim FGFDMExec, symfd import) of the XB-70: six YJ93 with augmethod 1."""
+    return _pair("XB-70", tmp_path_factory)
+
+
+@pytest.mark.parametrize("h_ft, mach", [(10000.0, 1.2), (30000.0, 0.8)])
+@pytest.mark.parametrize("aircraft_pair, gain, positions", [
+    ("f16_pair", 2.0, (0.4, 0.98, 1.0, 1.3, 1.75, 2.0)),
+    ("xb70_pair", 1.0, (0.4, 0.98, 0.995, 1.0))])
+def test_afterburner_thrust_equals_jsbsim_trim_thrust(request, aircraft_pair, gain, positions,
+                                                      h_ft, mach):
+    """Each augmented engine's thrust equals JSBSim's FGTurbine::Trim thrust to 1e-9 at
+    throttle positions through military (dry) and the afterburner: above 0.99 for
+    augmethod 1 (XB-70), the range 1..2 for augmethod 2 (f16)."""
+    fdm, imported = request.getfixturevalue(aircraft_pair)
+    aircraft = imported.aircraft
+    n = len(aircraft.propulsion.engines)
+    g = fdm.get_property_value
+    for position in positions:
+        fdm["ic/h-sl-ft"] = h_ft
+        fdm["ic/mach"] = mach
+        fdm["ic/alpha-deg"] = 2.0
+        for i in range(n):
+            fdm[f"fcs/throttle-cmd-norm[{i}]"] = position / gain
+        fdm["propulsion/set-running"] = -1
+        fdm.run_ic()
+        assert all(g(f"fcs/throttle-pos-norm[{i}]") == pytest.approx(position, rel=1e-15)
+                   for i in range(n))
+        inp, _ = _symfd_input(fdm, aircraft)
+        over = {"atmosphere/density-altitude": g("atmosphere/density-altitude")}
+        thrusts = aircraft.propulsion.thrusts_lbf(inp, over)
+        ref = [g(f"propulsion/engine[{i}]/thrust-lbs") for i in range(n)]
+        np.testing.assert_allclose(thrusts, ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("h_ft, mach", [(20000.0, 0.6), (10000.0, 1.2)])
+def test_f16_level_trim_with_afterburner_agrees_with_jsbsim(f16_pair, tmp_path, h_ft, mach):
+    """The f16 trims level with its engine's thrust, dry at Mach 0.6 and afterburning at
+    Mach 1.2 (throttle 1.31), against JSBSim's do_trim on a non-rotating sphere, as the
+    turbine trims of test_jsbsim_import: at JSBSim's trimmed state symfd's u_dot, w_dot,
+    q_dot equal JSBSim's (to 1e-6 m/s^2, rad/s^2: JSBSim's leftover alphadot ~1e-7 rad/s
+    in its Cm_alphadot term), and symfd's (alpha, elevator, throttle) differ from
+    JSBSim's by the Newton step of JSBSim's residual."""
+    fdm, imported = f16_pair
+    aircraft = imported.aircraft
+    _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
+    g = fdm.get_property_value
+    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
+                             speed_of_sound=g("atmosphere/a-fps") * FT)
+    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
+    speed = g("velocities/vt-fps") * FT
+    inp, _ = _symfd_input(fdm, aircraft)
+    free = ("elevator_pos_rad", "throttle", "aileron_pos_rad", "rudder_pos_rad")
+    held = {n: v for n, v in inp.controls.items() if n not in free}  # lef, flaperon, ...
+    result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed, fix=held)
+    states, inputs = list(model.states.names), list(model.inputs.names)
+    z = ca.SX.sym("z", 3)
+    x = ca.SX(ca.DM(result.x))
+    for name, value in (("u", speed * ca.cos(z[0])), ("v", 0.0), ("w", speed * ca.sin(z[0])),
+                        ("theta", z[0]), ("phi", 0.0)):
+        x[states.index(name)] = value
+    u = ca.SX(ca.DM(result.u))
+    u[inputs.index("elevator_pos_rad")] = z[1]
+    u[inputs.index("throttle")] = z[2]
+    xdot = model.f(x, u, result.p)
+    r = ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
+    residual = ca.Function("f16_residual", [z], [r], ["z"], ["r"])
+    jacobian = ca.Function("f16_jacobian", [z], [ca.jacobian(r, z)], ["z"], ["J"])
+    z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm")]
+    z_s = [result.outputs["alpha"], result.u[inputs.index("elevator_pos_rad")],
+           result.u[inputs.index("throttle")]]
+    r_j = residual(z_j).full().ravel()
+    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
+                g("accelerations/qdot-rad_sec2")]
+    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
+    assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
+    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
+    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert (z_s[2] > 1.0) == (mach > 1.0)  # afterburning exactly in the supersonic case

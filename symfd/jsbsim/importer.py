@@ -54,7 +54,13 @@ from symfd.jsbsim.piston import (
     build_piston_propulsion,
     mixture_function,
 )
-from symfd.jsbsim.propulsion import THROTTLE, Turbine, TurbinePropulsion, thruster_direction
+from symfd.jsbsim.propulsion import (
+    THROTTLE,
+    Augmentation,
+    Turbine,
+    TurbinePropulsion,
+    thruster_direction,
+)
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
 
 __all__ = ["PREFIX", "JSBSimImport", "import_jsbsim", "jsbsim_path", "shipped_aircraft"]
@@ -366,8 +372,9 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
     thruster = engine.find("thruster")
     if spec.tag != "turbine_engine":
         return f"engine {name} ({engine.where}) is a <{spec.tag}>"
-    if spec.find("augmented") is not None and spec.find("augmented").number() != 0:
-        return f"engine {name} ({engine.where}) is augmented (afterburner)"
+    augmentation = _augmentation(spec)
+    if isinstance(augmentation, str):
+        return f"engine {name} ({engine.where}) {augmentation}"
     if thruster is None or thruster.attrib.get("file") != "direct":
         kind = thruster.attrib.get("file") if thruster is not None else "none"
         return f"engine {name} ({engine.where}) has the thruster {kind!r}, not 'direct'"
@@ -385,7 +392,23 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
                    idle=tables["IdleThrust"], military=tables["MilThrust"],
                    position=tuple(_to_body(_location(thruster.find("location"), thruster.where)
                                            - rp)),
-                   direction=thruster_direction(angles["pitch"], angles["yaw"]))
+                   direction=thruster_direction(angles["pitch"], angles["yaw"]),
+                   augmentation=augmentation)
+
+
+def _augmentation(spec: Node) -> Augmentation | str | None:
+    """The afterburner of a ``<turbine_engine>``, None without one, or why it is refused."""
+    if spec.find("augmented") is None or spec.find("augmented").number() == 0:
+        return None
+    method = int(spec.find("augmethod").number()) if spec.find("augmethod") is not None else 0
+    tables = {f.attrib.get("name"): f for f in spec.findall("function")}
+    if method not in (0, 1, 2) or "AugThrust" not in tables:
+        return f"has an afterburner (augmethod {method}) without an AugThrust function"
+    values = {k: spec.find(k).number() if spec.find(k) is not None else d
+              for k, d in (("maxthrust", 10000.0), ("idlen2", 60.0), ("maxn2", 100.0))}
+    return Augmentation(method=method, max_thrust=values["maxthrust"],
+                        lookup=tables["AugThrust"], idle_n2=values["idlen2"],
+                        max_n2=values["maxn2"])
 
 
 def _pistons(root: Node, engines: list[Node], folders: list[Path], rp: np.ndarray
@@ -435,7 +458,20 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
     assumptions.append(f"{len(turbines)} turbine(s) at steady state (FGTurbine::Trim, no "
                        f"spool lag) on one control {THROTTLE!r} = every fcs/throttle-pos-norm; "
                        "density altitude = geometric altitude (standard day)")
+    methods = sorted({t.augmentation.method for t in turbines if t.augmentation is not None})
+    assumptions.extend(_AFTERBURNER[m] for m in methods)
     return TurbinePropulsion(tuple(turbines), geometry.b / FT, geometry.cbar / FT)
+
+
+_AFTERBURNER = {
+    0: "afterburner (augmethod 0, lit by the property propulsion/engine[i]/augmentation) "
+       "held off: dry thrust only",
+    1: "afterburner (augmethod 1) lit above throttle 0.99 as in FGTurbine::Trim: the thrust "
+       "jumps there from military to AugThrust (no thrust in between)",
+    2: "afterburner (augmethod 2): throttle 1 + c, c in [0, 1], blends military thrust "
+       "towards AugThrust by c (FGTurbine::Trim); the throttle control ranges to 2",
+}
+"""The recorded assumption of each afterburner method."""
 
 
 def _referenced(aero: Node, definitions: Mapping[str, Node]) -> list[tuple[str, Node]]:
@@ -536,7 +572,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                        tuple(assumptions),
                        propulsion if isinstance(propulsion, PistonPropulsion) else None)
     if propulsion is not None:
-        controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=1.0, role="thrust",
+        controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=getattr(
+            propulsion, "throttle_max", 1.0), role="thrust",
                                 description="JSBSim fcs/throttle-pos-norm of every engine"))
     _dry_run(model, controls, settings, tuple(v.name for v in getattr(
         propulsion, "state_variables", ())))

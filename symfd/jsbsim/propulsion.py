@@ -1,10 +1,16 @@
 """Turbine engines of an imported JSBSim aircraft at steady state (``FGTurbine::Trim``).
 
-Each ``<engine>`` whose file is a ``<turbine_engine>`` without augmentation gives,
-with the throttle ``T`` (one control for all engines, ``fcs/throttle-pos-norm``)::
+Each ``<engine>`` whose file is a ``<turbine_engine>`` gives, with the throttle ``T``
+(one control for all engines, ``fcs/throttle-pos-norm``, ``T_d = min(T, 1)``)::
 
     idle = F_mil * IdleThrust(mach, h_rho)
-    thrust = (idle + (F_mil - idle) * MilThrust(mach, h_rho) * T^2) * (1 - bleed)
+    thrust = (idle + (F_mil - idle) * MilThrust(mach, h_rho) * T_d^2) * (1 - bleed)
+
+and with an afterburner (:class:`Augmentation`) the augmented thrust
+``F_max * AugThrust(mach, h_rho)`` above ``T = 0.99`` (``augmethod`` 1) or blended in
+by ``T - 1`` for ``T`` in [1, 2] (``augmethod`` 2; the throttle then ranges to 2, as
+JSBSim's ``fcs/throttle-pos-norm`` does); ``augmethod`` 0 (lit by a property) is held
+off.
 
 which is JSBSim's engine at N2 = idle + T (max - idle), the steady state of its
 spool dynamics (no spool lag: the power is at its target, as in JSBSim's trim).
@@ -27,7 +33,7 @@ from symfd.jsbsim.aero import FT, LBF, air_properties
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["THROTTLE", "Turbine", "TurbinePropulsion"]
+__all__ = ["THROTTLE", "Augmentation", "Turbine", "TurbinePropulsion"]
 
 THROTTLE = "throttle"
 """Name of the common throttle control [-], 0 idle to 1 military."""
@@ -54,17 +60,46 @@ class Turbine:
     military: Node
     position: tuple[float, float, float]
     direction: tuple[float, float, float]
+    augmentation: Augmentation | None = None
 
     def thrust_lbf(self, props: dict[str, Scalar], throttle: Scalar) -> Scalar:
-        """Steady-state thrust [lbf] at the properties ``props`` and ``throttle``."""
+        """Steady-state thrust [lbf] at the properties ``props`` and ``throttle``
+        (``FGTurbine::Trim``; a throttle above 1 is the afterburner command)."""
         def resolve(name: str, node: Node) -> Scalar:
             if name not in props:
                 raise UnsupportedConstructError(f"property {name!r}", node.where)
             return props[name]
 
+        dry_throttle = bk.where(throttle > 1.0, 1.0, throttle)
         idle = self.mil_thrust * evaluate(self.idle, resolve)
         military = (self.mil_thrust - idle) * evaluate(self.military, resolve)
-        return (idle + military * throttle * throttle) * (1.0 - self.bleed)
+        dry = (idle + military * dry_throttle * dry_throttle) * (1.0 - self.bleed)
+        aug = self.augmentation
+        if aug is None or aug.method == 0:
+            return dry
+        full = aug.max_thrust * evaluate(aug.lookup, resolve)
+        if aug.method == 1:
+            n2 = aug.idle_n2 + dry_throttle * (aug.max_n2 - aug.idle_n2)
+            return bk.where(dry_throttle > 0.99, bk.where(n2 > 97.0, full, dry), dry)
+        command = bk.where(throttle > 2.0, 1.0, bk.where(throttle > 1.0, throttle - 1.0, 0.0))
+        return dry + (full - dry) * command
+
+
+@dataclass(frozen=True)
+class Augmentation:
+    """The afterburner of a turbine (``<augmented>1``) at steady state (``FGTurbine::Trim``).
+
+    ``method`` (``<augmethod>``): 0, lit by the property
+    ``propulsion/engine[i]/augmentation``, held off here; 1, lit at throttle > 0.99 (and
+    N2 > 97 %), thrust ``max_thrust * AugThrust``; 2, a throttle ``1 + c`` (c in [0, 1])
+    blends the military thrust towards ``max_thrust * AugThrust`` by ``c``.
+    """
+
+    method: int
+    max_thrust: float
+    lookup: Node
+    idle_n2: float
+    max_n2: float
 
 
 def thruster_direction(pitch: float, yaw: float) -> tuple[float, float, float]:
@@ -80,6 +115,13 @@ class TurbinePropulsion:
     def __init__(self, engines: tuple[Turbine, ...], b_ft: float, cbar_ft: float) -> None:
         self.engines = engines
         self.b_ft, self.cbar_ft = b_ft, cbar_ft
+
+    @property
+    def throttle_max(self) -> float:
+        """The throttle's upper limit: 2 with an afterburner of method 2 (1 + command),
+        else 1."""
+        return 2.0 if any(e.augmentation is not None and e.augmentation.method == 2
+                          for e in self.engines) else 1.0
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties the engine tables read (JSBSim units)."""

@@ -23,7 +23,7 @@ import numpy as np
 from symfd.aircraft import Aircraft
 from symfd.jsbsim.aero import AxisFunctions, JSBSimAero
 from symfd.jsbsim.piston import PistonPropulsion, build_piston_propulsion
-from symfd.jsbsim.propulsion import Turbine, TurbinePropulsion
+from symfd.jsbsim.propulsion import Augmentation, Turbine, TurbinePropulsion
 from symfd.jsbsim.xmlsafe import Node
 
 __all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_pistons", "read_jsbsim_turbines",
@@ -155,7 +155,12 @@ def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) 
                 "name": e.name, "mil_thrust_lbf": e.mil_thrust, "bleed": e.bleed,
                 "position": [_q(x, "m") for x in e.position],
                 "direction": [float(d) for d in e.direction],
-                "idle": tree_data(e.idle), "military": tree_data(e.military)}, True))
+                "idle": tree_data(e.idle), "military": tree_data(e.military),
+                **({} if e.augmentation is None else {"augmentation": {
+                    "method": e.augmentation.method,
+                    "max_thrust_lbf": e.augmentation.max_thrust,
+                    "idle_n2": e.augmentation.idle_n2, "max_n2": e.augmentation.max_n2,
+                    "lookup": tree_data(e.augmentation.lookup)}})}, True))
     if isinstance(aircraft.propulsion, PistonPropulsion):
         parts.extend(_pistons(aircraft.propulsion))
     parts.append(_table("aero", _aero(model, assumptions)))
@@ -238,6 +243,17 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
     return model
 
 
+def _augmentation(t: Any, field: str, fail: Fail, source: str) -> Augmentation | None:
+    if t is None:
+        return None
+    _keys(t, field, fail, ("method", "max_thrust_lbf", "idle_n2", "max_n2", "lookup"))
+    if t["method"] not in (0, 1, 2):
+        fail(f"{field}.method", f"expected 0, 1 or 2, got {t['method']!r}")
+    return Augmentation(int(t["method"]), float(t["max_thrust_lbf"]),
+                        data_tree(t["lookup"], f"{field}.lookup", fail, source),
+                        float(t["idle_n2"]), float(t["max_n2"]))
+
+
 def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source: str
                          ) -> TurbinePropulsion:
     """The ``[propulsion] kind = "jsbsim_turbines"`` table of an aircraft file."""
@@ -248,12 +264,14 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
     for i, e in enumerate(t["engines"]):
         field = f"propulsion.engines[{i}]"
         _keys(e, field, fail, ("name", "mil_thrust_lbf", "bleed", "position", "direction",
-                               "idle", "military"))
+                               "idle", "military"), ("augmentation",))
         direction = tuple(float(d) for d in e["direction"])
         engines.append(Turbine(str(e["name"]), float(e["mil_thrust_lbf"]), float(e["bleed"]),
                                data_tree(e["idle"], f"{field}.idle", fail, source),
                                data_tree(e["military"], f"{field}.military", fail, source),
-                               _lengths(e["position"], f"{field}.position", fail), direction))
+                               _lengths(e["position"], f"{field}.position", fail), direction,
+                               _augmentation(e.get("augmentation"), f"{field}.augmentation",
+                                             fail, source)))
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
     return TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
