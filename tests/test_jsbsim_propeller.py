@@ -38,14 +38,14 @@ def piston_pair(request, tmp_path_factory):
 
 def _steady_speed(propulsion, inp, overrides) -> float:
     """The propeller speed [rad/s] where symfd's dOmega/dt = 0 (bracketed root)."""
-    name = propulsion.engines[0].state.name
+    engine = propulsion.engines[0]
 
-    def rate(omega):
-        state = {**inp.states, name: omega}
+    def rate(state):
+        states = {**inp.states, engine.state.name: state}
         return float(propulsion.state_derivatives(
-            type(inp)(**{**inp.__dict__, "states": state}), overrides)[name])
+            type(inp)(**{**inp.__dict__, "states": states}), overrides)[engine.state.name])
 
-    return brentq(rate, 50.0, 500.0, xtol=1e-13, rtol=1e-15)
+    return brentq(rate, 0.2, 2.0, xtol=1e-15, rtol=1e-15) * engine.rated_speed
 
 
 @pytest.mark.parametrize("h_ft, speed_fps, alpha_deg", [(3000.0, 170.0, 2.0),
@@ -85,7 +85,9 @@ def test_engine_and_propeller_equal_jsbsim_steady_state(piston_pair, h_ft, speed
     omega = _steady_speed(propulsion, inp, over)
     rpm = g("propulsion/engine[0]/propeller-rpm")
     assert omega * 60 / (2 * math.pi) == pytest.approx(rpm, rel=1e-9)
-    inp = type(inp)(**{**inp.__dict__, "states": {propulsion.engines[0].state.name: omega}})
+    engine = propulsion.engines[0]
+    inp = type(inp)(**{**inp.__dict__, "states": {engine.state.name: omega
+                                                  / engine.rated_speed}})
     values = propulsion.engine_values(inp, over)[0]
     assert values["thrust"] == pytest.approx(g("propulsion/engine[0]/thrust-lbs"), rel=1e-9)
     assert values["power"] / 550 == pytest.approx(g("propulsion/engine[0]/power-hp"), rel=1e-9)
@@ -110,10 +112,10 @@ _LATERAL = {"c172x": ("effective_aileron_pos", "rudder_pos_rad"),
 
 
 def _residual(model, aircraft, result, speed, lateral):
-    """(u, v, w, p, q, r, Omega)-dot of the Euler model over z = (alpha, elevator, throttle,
-    Omega, aileron, rudder, phi) at ``speed`` with sideslip ``beta`` and pitch attitude
-    ``atan(cos phi tan alpha) + dtheta`` (level flight when beta = dtheta = 0), the other
-    inputs as in ``result``."""
+    """(u, v, w, p, q, r, n)-dot of the Euler model over z = (alpha, elevator, throttle,
+    n, aileron, rudder, phi), n the propeller speed over its rated speed, at ``speed``
+    with sideslip ``beta`` and pitch attitude ``atan(cos phi tan alpha) + dtheta`` (level
+    flight when beta = dtheta = 0), the other inputs as in ``result``."""
     states, inputs = list(model.states.names), list(model.inputs.names)
     prop = aircraft.propulsion.engines[0].state.name
     z, beta, dtheta = ca.SX.sym("z", 7), ca.SX.sym("beta"), ca.SX.sym("dtheta")
@@ -144,8 +146,9 @@ def _jsbsim_input_accelerations(fdm, aircraft):
     inp, fixed = _symfd_input(fdm, aircraft)
     g = fdm.get_property_value
     prop = aircraft.propulsion
-    inp = type(inp)(**{**inp.__dict__, "states": {prop.engines[0].state.name: g(
-        "propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60}})
+    engine = prop.engines[0]
+    inp = type(inp)(**{**inp.__dict__, "states": {engine.state.name: g(
+        "propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60 / engine.rated_speed}})
     steady = {**fixed, "aero/alphadot-rad_sec": 0.0, "aero/betadot-rad_sec": 0.0}
     loads = []
     for over in (fixed, steady):
@@ -169,11 +172,11 @@ def test_level_trim_with_propeller_agrees_with_jsbsim_trim(piston_pair, tmp_path
     the wings by a few milliradians against aileron. (1) At JSBSim's trimmed state (its
     propeller RPM included) symfd's body accelerations plus the effect of JSBSim's
     leftover alphadot/betadot equal JSBSim's reported ones; (2) symfd's trim (alpha,
-    elevator, throttle, Omega, aileron, rudder, phi) differs from JSBSim's by the Newton
-    step -J^-1 r of the residual r that JSBSim's trim tolerance (1e-3 ft/s^2, 1e-4
-    rad/s^2) leaves. r's last row is dOmega/dt: JSBSim's engine march converges to
-    round-off, but symfd's temperature (from the speed of sound with its gas constant)
-    is 3.5e-6 from JSBSim's, which moves the engine power by as much."""
+    elevator, throttle, propeller speed, aileron, rudder, phi) differs from JSBSim's by the
+    Newton step -J^-1 r of the residual r that JSBSim's trim tolerance (1e-3 ft/s^2,
+    1e-4 rad/s^2) leaves. r's last row is the propeller's acceleration: JSBSim's engine
+    march converges to round-off, but symfd's temperature (from the speed of sound with
+    its gas constant) is 3.5e-6 from JSBSim's, which moves the engine power by as much."""
     fdm, imported = piston_pair
     aircraft = imported.aircraft
     lateral = _LATERAL[imported.source.stem]
@@ -191,7 +194,8 @@ def test_level_trim_with_propeller_agrees_with_jsbsim_trim(piston_pair, tmp_path
     residual, jacobian = _residual(model, aircraft, result, speed, lateral)
     prop = aircraft.propulsion.engines[0].state.name
     z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm[0]"),
-           g("propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60,
+           g("propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60
+           / aircraft.propulsion.engines[0].rated_speed,
            inp.controls[lateral[0]], inp.controls[lateral[1]], g("attitude/phi-rad")]
     states, inputs = list(model.states.names), list(model.inputs.names)
     z_s = [result.outputs["alpha"], *(result.u[inputs.index(n)] for n in (

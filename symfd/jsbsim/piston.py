@@ -3,7 +3,9 @@
 
 Each ``<engine>`` whose file is a ``<piston_engine>`` with a ``<propeller>`` thruster
 is one :class:`PropellerEngine`. Its state is the propeller's rotational speed
-``Omega`` [rad/s] (``propeller_speed_<i>``), driven as in ``FGPropeller::Calculate``::
+``Omega`` over its rated speed ``Omega_r`` (the engine's ``maxrpm`` through the gear;
+``propeller_speed_<i>`` [-], of order 1 like the other states, so that eigenvectors
+compare it with the motion), driven as in ``FGPropeller::Calculate``::
 
     dOmega/dt = (P_engine - P_propeller) / (I_xx Omega)
 
@@ -361,6 +363,11 @@ class PropellerEngine:
     p_factor: float
     state: Variable
 
+    @property
+    def rated_speed(self) -> float:
+        """The propeller speed at the engine's ``maxrpm`` [rad/s]: the unit of the state."""
+        return self.engine.max_rpm / self.propeller.gear_ratio * 2 * math.pi / 60
+
     def _axis(self, k: int) -> tuple[float, float, float]:
         return (self.rotation[0][k], self.rotation[1][k], self.rotation[2][k])
 
@@ -444,11 +451,14 @@ def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
     if p_factor < 0:
         raise AircraftError(f"{p_node.where}: <p_factor>: expected a value >= 0, got "
                             f"{p_factor!r}")
-    state = Variable(f"propeller_speed_{index}", "rad/s",
-                     f"rotational speed of propeller {index} (JSBSim propulsion/engine"
-                     f"[{index}]/propeller-rpm x 2 pi/60): engine state")
+    engine, prop = PistonEngine.from_node(spec), Propeller.from_node(propeller)
+    rated = engine.max_rpm / prop.gear_ratio
+    state = Variable(f"propeller_speed_{index}", "-",
+                     f"speed of propeller {index} over its rated {rated:.6g} rev/min (the "
+                     f"engine's maxrpm; JSBSim propulsion/engine[{index}]/propeller-rpm): "
+                     "engine state")
     return PropellerEngine(
-        engine=PistonEngine.from_node(spec), propeller=Propeller.from_node(propeller),
+        engine=engine, propeller=prop,
         position=tuple(float(p) for p in position), rotation=_rotation(*angles),
         sense=1.0 if sense_node is None or sense_node.number() >= 0 else -1.0,
         p_factor=p_factor, state=state)
@@ -499,22 +509,20 @@ class PistonPropulsion:
 
     @property
     def state_guess(self) -> dict[str, float]:
-        """A start for trim: each propeller at the engine's maximum RPM [rad/s]."""
-        return {e.state.name: e.engine.max_rpm / e.propeller.gear_ratio * 2 * math.pi / 60
-                for e in self.engines}
+        """A start for trim: each propeller at its rated speed (state 1)."""
+        return {e.state.name: 1.0 for e in self.engines}
 
     def _speeds(self, inp: AeroInput) -> list[Scalar]:
-        """The propeller speeds of ``inp.states`` (:attr:`state_guess` where absent, as in
-        the role inference of the aircraft, which sees no states)."""
-        guess = self.state_guess
-        return [inp.states.get(e.state.name, guess[e.state.name]) for e in self.engines]
+        """The propeller speeds [rad/s] of ``inp.states`` (the rated speed where absent, as
+        in the role inference of the aircraft, which sees no states)."""
+        return [inp.states.get(e.state.name, 1.0) * e.rated_speed for e in self.engines]
 
     def state_derivatives(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
                           ) -> dict[str, Scalar]:
-        """Name -> d(propeller speed)/dt [rad/s^2] of each engine."""
+        """Name -> time derivative [1/s] of each engine's state (speed over rated speed)."""
         air = {**self.air(inp), **(overrides or {})}
         throttle = inp.controls[self.throttle]
-        return {e.state.name: e.rate(inp, w, throttle, air)
+        return {e.state.name: e.rate(inp, w, throttle, air) / e.rated_speed
                 for e, w in zip(self.engines, self._speeds(inp), strict=True)}
 
     def thrust(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
@@ -556,11 +564,11 @@ class PistonPropulsion:
 PISTON_ASSUMPTION = (
     "{n} piston engine(s) with fixed-pitch propeller(s) (FGPiston, FGPropeller) on one "
     "control {throttle!r} = every fcs/throttle-pos-norm: propeller speed a state "
-    "(propeller_speed_<i>, I_xx of the propeller), steady at trim; mixture {mixture}, both "
-    "magnetos, "
-    "manifold pressure without lag, engine running at any RPM; propeller inflow = the air "
-    "velocity at the c.g. along the thruster axis (rotation-induced velocity neglected); "
-    "reaction torque, P-factor and JSBSim's gyroscopic moment included")
+    "(propeller_speed_<i>, over the rated speed; I_xx of the propeller), steady at trim; "
+    "mixture {mixture}, both magnetos, manifold pressure without lag, engine running at "
+    "any RPM; propeller inflow = the air velocity at the c.g. along the thruster axis "
+    "(rotation-induced velocity neglected); reaction torque, P-factor and JSBSim's "
+    "gyroscopic moment included")
 """The recorded assumption of an aircraft with :class:`PistonPropulsion`."""
 
 
