@@ -244,6 +244,7 @@ class TrimProblem:
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         aircraft = self.model.aircraft
+        own = {v.name for v in getattr(aircraft, "extra_states", ())}  # engine, actuators
         lo, hi = [], []
         for n in self.structure.free:
             if n in aircraft.control_names:
@@ -253,7 +254,7 @@ class TrimProblem:
                 a, b = -math.pi / 2 + 1e-3, math.pi / 2 - 1e-3
             elif n in ("phi", "psi"):
                 a, b = -math.pi, math.pi
-            elif self.units[n] == "-":  # quaternion and DCM entries
+            elif self.units[n] == "-" and n not in own:  # quaternion and DCM entries
                 a, b = -1.0 - 1e-9, 1.0 + 1e-9
             else:
                 a, b = -math.inf, math.inf
