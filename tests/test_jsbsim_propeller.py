@@ -314,3 +314,72 @@ def test_f16_level_trim_with_afterburner_agrees_with_jsbsim(f16_pair, tmp_path, 
     step = -np.linalg.solve(jacobian(z_j).full(), r_j)
     np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
     assert (z_s[2] > 1.0) == (mach > 1.0)  # afterburning exactly in the supersonic case
+
+
+@pytest.fixture(scope="module", params=["pa28", "c182"])
+def governed_pair(request, tmp_path_factory):
+    """(JSBSim FGFDMExec, symfd import) of an aircraft with a constant-speed propeller."""
+    return _pair(request.param, tmp_path_factory)
+
+
+def _with_states(inp, propulsion, speed, pitch_rad):
+    engine = propulsion.engines[0]
+    return type(inp)(**{**inp.__dict__, "states": {engine.state.name: speed,
+                                                   engine.pitch_state.name: pitch_rad}})
+
+
+def test_constant_speed_propeller_against_jsbsim(governed_pair):
+    """A constant-speed propeller at full throttle (JSBSim's ``set-running`` steady state,
+    mixture 1.3 p/p_sl). (1) JSBSim's default advance 0 asks for ``minrpm``: the governor
+    holds the blade at ``maxpitch`` and the propeller settles at a higher speed; symfd's
+    pitch state then runs beyond the range (a steady state of its return), and its
+    steady speed, thrust and blade angle equal JSBSim's to 1e-9. (2) With advance 0.8
+    symfd's steady state turns at ``minrpm + 0.8 (maxrpm - minrpm)`` with a blade angle
+    inside the range; JSBSim in manual-pitch mode at that blade angle settles at that
+    speed (1e-9): the governor's steady state is JSBSim's power balance."""
+    fdm, imported = governed_pair
+    aircraft = imported.aircraft
+    propulsion = aircraft.propulsion
+    engine = propulsion.engines[0]
+    governor = engine.propeller.governor
+    g = fdm.get_property_value
+    fdm["ic/h-sl-ft"] = 3000.0
+    fdm["ic/vt-fps"] = 170.0
+    fdm["ic/alpha-deg"] = 2.0
+    fdm["fcs/advance-cmd-norm"] = 0.0
+    fdm["propulsion/engine[0]/constant-speed-mode"] = 1
+    fdm.run_ic()
+    fdm["propulsion/set-running"] = -1
+    inp, _ = _symfd_input(fdm, aircraft)
+    over = {**{k: g(k) for k in _AIR}, MIXTURE: 1.3 * g("atmosphere/delta")}
+    inp = type(inp)(**{**inp.__dict__, "controls": {**inp.controls, "throttle": 1.0,
+                                                   "propeller_advance": 0.0}})
+    assert g("propulsion/engine[0]/blade-angle") == governor.max_pitch
+    held = math.radians(governor.max_pitch)
+
+    def speed_rate(speed, pitch):
+        return float(propulsion.state_derivatives(_with_states(inp, propulsion, speed, pitch),
+                                                  over)[engine.state.name])
+
+    n = brentq(speed_rate, 0.2, 2.0, args=(held,), xtol=1e-15, rtol=1e-15)
+    rpm = g("propulsion/engine[0]/propeller-rpm")
+    assert n * engine.rated_speed * 60 / (2 * math.pi) == pytest.approx(rpm, rel=1e-9)
+    assert rpm > governor.min_rpm  # so the governor holds the coarse limit
+    state = _with_states(inp, propulsion, n, held)
+    assert propulsion.state_derivatives(state, over)[engine.pitch_state.name] > 0
+    values = propulsion.engine_values(state, over)[0]
+    assert values["thrust"] == pytest.approx(g("propulsion/engine[0]/thrust-lbs"), rel=1e-9)
+
+    advance = 0.8
+    required = governor.min_rpm + advance * (governor.max_rpm - governor.min_rpm)
+    n_req = required * 2 * math.pi / 60 / engine.rated_speed
+    pitch = brentq(lambda b: speed_rate(n_req, b), math.radians(governor.min_pitch),
+                   math.radians(governor.max_pitch), xtol=1e-15, rtol=1e-15)
+    governed = type(inp)(**{**_with_states(inp, propulsion, n_req, pitch).__dict__,
+                            "controls": {**inp.controls, "propeller_advance": advance}})
+    assert propulsion.state_derivatives(governed, over)[engine.pitch_state.name] == (
+        pytest.approx(0.0, abs=1e-9))
+    fdm["propulsion/engine[0]/constant-speed-mode"] = 0
+    fdm["propulsion/engine[0]/blade-angle"] = math.degrees(pitch)
+    fdm["propulsion/set-running"] = -1
+    assert g("propulsion/engine[0]/propeller-rpm") == pytest.approx(required, rel=1e-9)

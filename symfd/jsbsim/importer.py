@@ -49,8 +49,10 @@ from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
 from symfd.jsbsim.functions import UnsupportedConstructError, properties_read
 from symfd.jsbsim.piston import (
+    GOVERNOR_ASSUMPTION,
     PISTON_ASSUMPTION,
     PistonPropulsion,
+    advance_control,
     build_piston_propulsion,
     mixture_function,
 )
@@ -447,6 +449,8 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
                    f"from the automatic mixture control ({pistons.mixture.where})")
         assumptions.append(PISTON_ASSUMPTION.format(n=len(pistons.engines), throttle=THROTTLE,
                                                     mixture=mixture))
+        if pistons.governed:
+            assumptions.append(GOVERNOR_ASSUMPTION)
         return pistons
     turbines = [_turbine(e, folders, rp) for e in engines]
     problems = [pistons] if isinstance(pistons, str) else [t for t in turbines
@@ -575,6 +579,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
         controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=getattr(
             propulsion, "throttle_max", 1.0), role="thrust",
                                 description="JSBSim fcs/throttle-pos-norm of every engine"))
+    if getattr(propulsion, "governed", False):
+        controls.append(advance_control())
     _dry_run(model, controls, settings, tuple(v.name for v in getattr(
         propulsion, "state_variables", ())))
     name = root.attrib.get("name", path.stem)

@@ -52,7 +52,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput
@@ -60,12 +60,15 @@ from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
 from symfd.errors import AircraftError, UnsupportedConstructError
 from symfd.jsbsim.aero import FT, LBF, PSF, SLUG
-from symfd.jsbsim.functions import _grid_1d, evaluate, interp1, properties_read
+from symfd.jsbsim.functions import _grid_1d, _grid_2d, evaluate, interp1, properties_read
 from symfd.jsbsim.xmlsafe import Node
 from symfd.model import Variable
 
-__all__ = ["PistonEngine", "PistonPropulsion", "Propeller", "PropellerEngine",
-           "propeller_engine"]
+if TYPE_CHECKING:
+    from symfd.aircraft import Control
+
+__all__ = ["ADVANCE", "Governor", "PistonEngine", "PistonPropulsion", "Propeller",
+           "PropellerEngine", "PropellerTable", "propeller_engine"]
 
 HP_FTLBS = 550.0
 """JSBSim's hp -> ft lbf/s."""
@@ -137,6 +140,7 @@ def _factor(node: Node, target: str) -> float:
 
 
 def _internal_1d(node: Node) -> tuple[list[float], list[float]]:
+    """The ``(breakpoints, values)`` of an internal 1-D ``<table>``."""
     data = node.find("tableData")
     if data is None:
         raise AircraftError(f"{node.where}: <table>: expected a <tableData>")
@@ -260,24 +264,67 @@ class PistonEngine:
 
 
 @dataclass(frozen=True)
-class Propeller:
-    """A fixed-pitch ``FGPropeller`` (JSBSim units: ft, slug ft^2).
+class PropellerTable:
+    """An internal ``FGTable`` of a propeller: over J (``rows``), and for a variable-pitch
+    propeller over the blade angle [deg] (``columns``) too."""
 
-    ``thrust_table`` and ``power_table`` are ``(J grid, values)``; the Mach tables
-    ``(tip Mach grid, factors)`` or None.
+    rows: tuple[float, ...]
+    values: tuple[tuple[float, ...], ...]
+    columns: tuple[float, ...] = ()
+
+    @classmethod
+    def from_node(cls, node: Node, two_d: bool) -> PropellerTable:
+        """The table of a ``<table>`` element with one or two independent variables."""
+        data = node.find("tableData")
+        if data is None:
+            raise AircraftError(f"{node.where}: <table>: expected a <tableData>")
+        if not two_d:
+            grid, values = _grid_1d(data)
+            return cls(tuple(grid), tuple((v,) for v in values))
+        rows, columns, table = _grid_2d(data)
+        return cls(tuple(rows), tuple(tuple(float(v) for v in r) for r in table),
+                   tuple(columns))
+
+    def __call__(self, x: Scalar, y: Scalar = 0.0) -> Scalar:
+        per_column = [interp1(x, self.rows, [r[k] for r in self.values])
+                      for k in range(len(self.values[0]))]
+        return per_column[0] if not self.columns else interp1(y, self.columns, per_column)
+
+
+@dataclass(frozen=True)
+class Governor:
+    """The constant-speed mode of a variable-pitch ``FGPropeller``: the blade angle
+    [deg] moves at ``(RPM - RPM_req)`` deg/s, ``RPM_req = min_rpm + advance (max_rpm -
+    min_rpm)``, held within ``[min_pitch, max_pitch]``."""
+
+    min_pitch: float
+    max_pitch: float
+    min_rpm: float
+    max_rpm: float
+
+
+@dataclass(frozen=True)
+class Propeller:
+    """An ``FGPropeller`` (JSBSim units: ft, slug ft^2, blade angles in deg).
+
+    The C_T and C_P tables are over J (fixed pitch) or J and the blade angle (variable
+    pitch, then ``governor`` is its constant-speed mode); the Mach tables over the
+    helical tip Mach number, or None.
     """
 
     name: str
     diameter: float
     ixx: float
     gear_ratio: float
-    thrust_table: tuple[tuple[float, ...], tuple[float, ...]]
-    power_table: tuple[tuple[float, ...], tuple[float, ...]]
-    thrust_mach: tuple[tuple[float, ...], tuple[float, ...]] | None
-    power_mach: tuple[tuple[float, ...], tuple[float, ...]] | None
+    thrust_table: PropellerTable
+    power_table: PropellerTable
+    thrust_mach: PropellerTable | None
+    power_mach: PropellerTable | None
     ct_factor: float = 1.0
     cp_factor: float = 1.0
     sense_multiplier: float = 1.0
+    pitch: float = 0.0
+    governor: Governor | None = None
 
     @classmethod
     def from_node(cls, spec: Node) -> Propeller:
@@ -286,7 +333,8 @@ class Propeller:
         Raises
         ------
         UnsupportedConstructError
-            A variable-pitch propeller (``minpitch`` != ``maxpitch``).
+            A variable-pitch propeller without constant-speed mode (its pitch set from
+            outside).
         AircraftError
             Missing ``C_THRUST``/``C_POWER`` tables or bad units.
         """
@@ -294,39 +342,46 @@ class Propeller:
             node = spec.find(tag)
             return default if node is None else node.number() * _factor(node, target)
 
-        if value("minpitch", 0.0) != value("maxpitch", 0.0):
-            raise UnsupportedConstructError("variable-pitch <propeller> (minpitch != maxpitch)",
-                                            spec.where)
+        min_pitch, max_pitch = value("minpitch", 0.0), value("maxpitch", 0.0)
+        governor = None
+        if min_pitch != max_pitch:
+            constant = value("constspeed", 1.0 if spec.find("maxrpm") is not None else 0.0)
+            if not constant:
+                raise UnsupportedConstructError("variable-pitch <propeller> in manual pitch "
+                                                "mode (no maxrpm/constspeed)", spec.where)
+            governor = Governor(min_pitch, max_pitch, value("minrpm", 0.0),
+                                value("maxrpm", 0.0))
         tables = {t.attrib.get("name"): t for t in spec.findall("table")}
         for name in ("C_THRUST", "C_POWER"):
             if name not in tables:
                 raise AircraftError(f"{spec.where}: <propeller>: expected a <table name="
                                     f"{name!r}>, got tables {sorted(map(str, tables))}")
 
-        def table(name: str) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
-            if name not in tables:
-                return None
-            grid, values = _internal_1d(tables[name])
-            return tuple(grid), tuple(values)
+        def table(name: str, two_d: bool = False) -> PropellerTable | None:
+            return PropellerTable.from_node(tables[name], two_d) if name in tables else None
 
         version = float(spec.attrib.get("version", "1"))
         return cls(name=spec.attrib.get("name", ""),
                    diameter=max(value("diameter", 0.0, "FT"), 0.001),
                    ixx=max(value("ixx", 0.0, "SLUG*FT2"), 1e-6),
                    gear_ratio=max(value("gearratio", 1.0), 0.001),
-                   thrust_table=table("C_THRUST"), power_table=table("C_POWER"),
+                   thrust_table=table("C_THRUST", governor is not None),
+                   power_table=table("C_POWER", governor is not None),
                    thrust_mach=table("CT_MACH"), power_mach=table("CP_MACH"),
                    ct_factor=value("ct_factor", 1.0), cp_factor=value("cp_factor", 1.0),
-                   sense_multiplier=-1.0 if version > 1.0 else 1.0)
+                   sense_multiplier=-1.0 if version > 1.0 else 1.0, pitch=min_pitch,
+                   governor=governor)
 
-    def coefficients(self, j: Scalar, tip_mach: Scalar) -> tuple[Scalar, Scalar]:
-        """``(C_T, C_P)`` with the factors and Mach corrections applied."""
-        ct = interp1(j, *self.thrust_table) * self.ct_factor
-        cp = interp1(j, *self.power_table) * self.cp_factor
+    def coefficients(self, j: Scalar, tip_mach: Scalar, pitch: Scalar
+                     ) -> tuple[Scalar, Scalar]:
+        """``(C_T, C_P)`` at the blade angle ``pitch`` [deg] with the factors and Mach
+        corrections applied."""
+        ct = self.thrust_table(j, pitch) * self.ct_factor
+        cp = self.power_table(j, pitch) * self.cp_factor
         if self.thrust_mach is not None:
-            ct = ct * interp1(tip_mach, *self.thrust_mach)
+            ct = ct * self.thrust_mach(tip_mach)
         if self.power_mach is not None:
-            cp = cp * interp1(tip_mach, *self.power_mach)
+            cp = cp * self.power_mach(tip_mach)
         return ct, cp
 
 
@@ -353,6 +408,7 @@ class PropellerEngine:
         ``sense p_factor angle / V_t`` inches per ft/s of the tangential air velocity
         ``V_t`` (``angle`` that of the inflow to the thruster axis)
     state : the propeller-speed state
+    pitch_state : the blade-angle state of a constant-speed propeller, or None
     """
 
     engine: PistonEngine
@@ -362,6 +418,7 @@ class PropellerEngine:
     sense: float
     p_factor: float
     state: Variable
+    pitch_state: Variable | None = None
 
     @property
     def rated_speed(self) -> float:
@@ -371,10 +428,30 @@ class PropellerEngine:
     def _axis(self, k: int) -> tuple[float, float, float]:
         return (self.rotation[0][k], self.rotation[1][k], self.rotation[2][k])
 
-    def evaluate(self, inp: AeroInput, omega: Scalar, throttle: Scalar,
+    def blade_angle(self, state: Scalar) -> Scalar:
+        """The blade angle [deg] of the pitch state [rad], held in the governor's range."""
+        g = self.propeller.governor
+        if g is None:
+            return self.propeller.pitch
+        deg = state * 180 / math.pi
+        return bk.where(deg < g.min_pitch, g.min_pitch, bk.where(deg > g.max_pitch,
+                                                                 g.max_pitch, deg))
+
+    def pitch_rate(self, omega: Scalar, state: Scalar, advance: Scalar) -> Scalar:
+        """d(pitch state)/dt [rad/s]: the governor's ``(RPM - RPM_req)`` deg/s inside the
+        pitch range; beyond it a return at :data:`PITCH_RETURN` towards the range, so
+        that a held (saturated) blade angle is a steady state of the pitch state too."""
+        g = self.propeller.governor
+        rpm = omega * 60 / (2 * math.pi)
+        required = g.min_rpm + (g.max_rpm - g.min_rpm) * advance
+        beyond = state - self.blade_angle(state) * math.pi / 180
+        return (rpm - required) * math.pi / 180 - PITCH_RETURN * beyond
+
+    def evaluate(self, inp: AeroInput, omega: Scalar, pitch: Scalar, throttle: Scalar,
                  air: Mapping[str, Scalar]) -> dict[str, Any]:
         """Thrust [lbf], powers [ft lbf/s], J, C_T, induced velocity [ft/s] and the
-        thruster-axis air velocity [ft/s] at the propeller speed ``omega`` [rad/s]."""
+        thruster-axis air velocity [ft/s] at the propeller speed ``omega`` [rad/s] and
+        blade angle ``pitch`` [deg]."""
         prop = self.propeller
         rps = omega / (2 * math.pi)
         vt = inp.airspeed / FT
@@ -386,7 +463,7 @@ class PropellerEngine:
         tip_mach = bk.sqrt((rps * d * math.pi) ** 2 + local[0] ** 2) / (
             inp.speed_of_sound / FT)
         j = local[0] / (d * rps)
-        ct, cp = prop.coefficients(j, tip_mach)
+        ct, cp = prop.coefficients(j, tip_mach, pitch)
         thrust = ct * rps * rps * d**4 * rho
         required = cp * rps**3 * d**5 * rho
         power = self.engine.power_hp(rps * 60 * prop.gear_ratio, throttle, air,
@@ -396,12 +473,12 @@ class PropellerEngine:
         induced = 0.5 * (-local[0] + bk.where(v2 > 0, bk.sqrt(bk.fabs(v2)),
                                               -bk.sqrt(bk.fabs(v2))))
         return {"thrust": thrust, "required": required, "power": power, "J": j,
-                "ct": ct, "induced": induced, "local": local, "rps": rps}
+                "ct": ct, "induced": induced, "local": local, "rps": rps, "pitch": pitch}
 
-    def loads(self, inp: AeroInput, omega: Scalar, throttle: Scalar,
+    def loads(self, inp: AeroInput, omega: Scalar, pitch: Scalar, throttle: Scalar,
               air: Mapping[str, Scalar]) -> tuple[Any, Any]:
         """Body-axis force [N] and moment about the c.g. [N m] (module docstring)."""
-        e = self.evaluate(inp, omega, throttle, air)
+        e = self.evaluate(inp, omega, pitch, throttle, air)
         x_axis = self._axis(0)
         force = [e["thrust"] * c for c in x_axis]
         shift = [0.0, 0.0, 0.0]
@@ -420,12 +497,20 @@ class PropellerEngine:
                   + bk.cross(rates, bk.vector(*(LBF * FT * spin * c for c in x_axis))))
         return f, moment
 
-    def rate(self, inp: AeroInput, omega: Scalar, throttle: Scalar,
+    def rate(self, inp: AeroInput, omega: Scalar, pitch: Scalar, throttle: Scalar,
              air: Mapping[str, Scalar]) -> Scalar:
         """dOmega/dt [rad/s^2] (``FGPropeller::Calculate``'s RPM update)."""
-        e = self.evaluate(inp, omega, throttle, air)
+        e = self.evaluate(inp, omega, pitch, throttle, air)
         excess = (e["power"] - e["required"]) / bk.where(omega > 0.01, omega, 1.0)
         return excess / self.propeller.ixx
+
+
+PITCH_RETURN = 10.0
+"""Rate [1/s] at which a constant-speed propeller's pitch state beyond the blade-angle
+range returns to it (JSBSim holds the angle at the limit instead)."""
+
+ADVANCE = "propeller_advance"
+"""The control of the governed propeller speed [-] (JSBSim ``fcs/advance-cmd-norm``)."""
 
 
 def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
@@ -457,11 +542,16 @@ def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
                      f"speed of propeller {index} over its rated {rated:.6g} rev/min (the "
                      f"engine's maxrpm; JSBSim propulsion/engine[{index}]/propeller-rpm): "
                      "engine state")
+    pitch = None if prop.governor is None else Variable(
+        f"propeller_pitch_{index}", "rad",
+        f"blade angle of constant-speed propeller {index} (JSBSim propulsion/engine"
+        f"[{index}]/blade-angle, held in [{prop.governor.min_pitch:g}, "
+        f"{prop.governor.max_pitch:g}] deg): engine state")
     return PropellerEngine(
         engine=engine, propeller=prop,
         position=tuple(float(p) for p in position), rotation=_rotation(*angles),
         sense=1.0 if sense_node is None or sense_node.number() >= 0 else -1.0,
-        p_factor=p_factor, state=state)
+        p_factor=p_factor, state=state, pitch_state=pitch)
 
 
 def _total_pressure(mach: Scalar, pressure: Scalar) -> Scalar:
@@ -487,8 +577,14 @@ class PistonPropulsion:
 
     @property
     def state_variables(self) -> tuple[Variable, ...]:
-        """The propeller speeds, one per engine."""
-        return tuple(e.state for e in self.engines)
+        """Per engine its propeller speed, and blade angle if constant-speed."""
+        return tuple(v for e in self.engines for v in (e.state, e.pitch_state)
+                     if v is not None)
+
+    @property
+    def governed(self) -> bool:
+        """Whether a propeller is constant-speed (then :data:`ADVANCE` is a control)."""
+        return any(e.pitch_state is not None for e in self.engines)
 
     def air(self, inp: AeroInput) -> dict[str, Scalar]:
         """JSBSim's ambient pressure [psf], temperature [R], pitot total pressure [psf]
@@ -509,21 +605,41 @@ class PistonPropulsion:
 
     @property
     def state_guess(self) -> dict[str, float]:
-        """A start for trim: each propeller at its rated speed (state 1)."""
-        return {e.state.name: 1.0 for e in self.engines}
+        """A start for trim: each propeller at its rated speed (state 1), a constant-speed
+        one at mid blade angle."""
+        out = {e.state.name: 1.0 for e in self.engines}
+        out.update({e.pitch_state.name: math.radians(0.5 * (
+            e.propeller.governor.min_pitch + e.propeller.governor.max_pitch))
+            for e in self.engines if e.pitch_state is not None})
+        return out
 
-    def _speeds(self, inp: AeroInput) -> list[Scalar]:
-        """The propeller speeds [rad/s] of ``inp.states`` (the rated speed where absent, as
-        in the role inference of the aircraft, which sees no states)."""
-        return [inp.states.get(e.state.name, 1.0) * e.rated_speed for e in self.engines]
+    def _states(self, inp: AeroInput) -> list[tuple[Scalar, Scalar, Scalar]]:
+        """Per engine ``(speed [rad/s], blade angle [deg], pitch state [rad])`` of
+        ``inp.states`` (:attr:`state_guess` where absent, as in the role inference of the
+        aircraft, which sees no states)."""
+        guess = self.state_guess
+        out = []
+        for e in self.engines:
+            speed = inp.states.get(e.state.name, 1.0) * e.rated_speed
+            if e.pitch_state is None:
+                out.append((speed, e.propeller.pitch, 0.0))
+                continue
+            state = inp.states.get(e.pitch_state.name, guess[e.pitch_state.name])
+            out.append((speed, e.blade_angle(state), state))
+        return out
 
     def state_derivatives(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
                           ) -> dict[str, Scalar]:
-        """Name -> time derivative [1/s] of each engine's state (speed over rated speed)."""
+        """Name -> time derivative of each engine state ([1/s] for the speed over the rated
+        speed, [rad/s] for the blade angle)."""
         air = {**self.air(inp), **(overrides or {})}
         throttle = inp.controls[self.throttle]
-        return {e.state.name: e.rate(inp, w, throttle, air) / e.rated_speed
-                for e, w in zip(self.engines, self._speeds(inp), strict=True)}
+        out = {}
+        for e, (w, pitch, state) in zip(self.engines, self._states(inp), strict=True):
+            out[e.state.name] = e.rate(inp, w, pitch, throttle, air) / e.rated_speed
+            if e.pitch_state is not None:
+                out[e.pitch_state.name] = e.pitch_rate(w, state, inp.controls[ADVANCE])
+        return out
 
     def thrust(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
                ) -> tuple[Any, Any]:
@@ -532,19 +648,19 @@ class PistonPropulsion:
         throttle = inp.controls[self.throttle]
         force: Any = bk.vector(0.0, 0.0, 0.0)
         moment: Any = bk.vector(0.0, 0.0, 0.0)
-        for e, w in zip(self.engines, self._speeds(inp), strict=True):
-            f, m = e.loads(inp, w, throttle, air)
+        for e, (w, pitch, _) in zip(self.engines, self._states(inp), strict=True):
+            f, m = e.loads(inp, w, pitch, throttle, air)
             force, moment = force + f, moment + m
         return force, moment
 
     def engine_values(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
                       ) -> list[dict[str, Any]]:
         """Per engine: thrust [lbf], engine and propeller powers [ft lbf/s], J, C_T,
-        induced velocity [ft/s] (see :meth:`PropellerEngine.evaluate`)."""
+        induced velocity [ft/s], blade angle [deg] (see :meth:`PropellerEngine.evaluate`)."""
         air = {**self.air(inp), **(overrides or {})}
         throttle = inp.controls[self.throttle]
-        return [e.evaluate(inp, w, throttle, air)
-                for e, w in zip(self.engines, self._speeds(inp), strict=True)]
+        return [e.evaluate(inp, w, pitch, throttle, air)
+                for e, (w, pitch, _) in zip(self.engines, self._states(inp), strict=True)]
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The engine properties the aerodynamics may read (JSBSim names and units)."""
@@ -557,12 +673,22 @@ class PistonPropulsion:
                 out[f"{base}/advance-ratio"] = values["J"]
                 out[f"{base}/propeller-rpm"] = values["rps"] * 60
                 out[f"{base}/thrust-lbs"] = values["thrust"]
+                out[f"{base}/blade-angle"] = values["pitch"]
         return out
 
 
 
+GOVERNOR_ASSUMPTION = (
+    f"constant-speed propeller(s): blade angle a state (propeller_pitch_<i>), moving at "
+    f"(RPM - RPM_req) deg/s with RPM_req = minrpm + {ADVANCE} (maxrpm - minrpm) as in "
+    f"FGPropeller, the control {ADVANCE} (fcs/advance-cmd-norm) held at 0 in trim as "
+    f"JSBSim's default; a pitch state beyond the blade-angle range returns at "
+    f"{PITCH_RETURN:g} 1/s (JSBSim holds it at the limit: the same steady states); no "
+    "feathering or reverse")
+"""The recorded assumption of constant-speed propellers."""
+
 PISTON_ASSUMPTION = (
-    "{n} piston engine(s) with fixed-pitch propeller(s) (FGPiston, FGPropeller) on one "
+    "{n} piston engine(s) with propeller(s) (FGPiston, FGPropeller) on one "
     "control {throttle!r} = every fcs/throttle-pos-norm: propeller speed a state "
     "(propeller_speed_<i>, over the rated speed; I_xx of the propeller), steady at trim; "
     "mixture {mixture}, both magnetos, manifold pressure without lag, engine running at "
@@ -570,6 +696,15 @@ PISTON_ASSUMPTION = (
     "(rotation-induced velocity neglected); reaction torque, P-factor and JSBSim's "
     "gyroscopic moment included")
 """The recorded assumption of an aircraft with :class:`PistonPropulsion`."""
+
+
+def advance_control() -> Control:
+    """The :data:`ADVANCE` control of constant-speed propellers (role none: held in trim)."""
+    from symfd.aircraft import Control
+
+    return Control(name=ADVANCE, unit="-", min=0.0, max=1.0, role="none",
+                   description="JSBSim fcs/advance-cmd-norm of every constant-speed "
+                               "propeller: governed RPM = minrpm + advance (maxrpm - minrpm)")
 
 
 def mixture_function(root: Node) -> Node | None:
