@@ -383,3 +383,42 @@ def test_constant_speed_propeller_against_jsbsim(governed_pair):
     fdm["propulsion/engine[0]/blade-angle"] = math.degrees(pitch)
     fdm["propulsion/set-running"] = -1
     assert g("propulsion/engine[0]/propeller-rpm") == pytest.approx(required, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def c172p_pair(tmp_path_factory):
+    """(JSBSim FGFDMExec, symfd import) of the c172p, whose aerodynamics read the
+    propeller's induced velocity (propulsion/engine/prop-induced-velocity_fps)."""
+    return _pair("c172p", tmp_path_factory)
+
+
+@pytest.mark.parametrize("h_ft, speed_fps, alpha_deg", [(3000.0, 170.0, 2.0),
+                                                         (1500.0, 110.0, 8.0)])
+def test_aerodynamics_reading_the_propeller_equal_jsbsim(c172p_pair, h_ft, speed_fps,
+                                                         alpha_deg):
+    """The c172p's slipstream terms read the propeller's induced velocity: with the
+    propeller at JSBSim's steady RPM, symfd's aerodynamic force and moment about the c.g.
+    equal JSBSim's forces/fb*-aero-lbs and moments/*-aero-lbsft to 1e-9."""
+    fdm, imported = c172p_pair
+    aircraft = imported.aircraft
+    fdm["ic/h-sl-ft"] = h_ft
+    fdm["ic/vt-fps"] = speed_fps
+    fdm["ic/alpha-deg"] = alpha_deg
+    fdm.run_ic()
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()  # the aerodynamics see this propeller state
+    g = fdm.get_property_value
+    assert g("propulsion/engine/prop-induced-velocity_fps") > 1.0
+    inp, fixed = _symfd_input(fdm, aircraft)
+    engine = aircraft.propulsion.engines[0]
+    inp = type(inp)(**{**inp.__dict__, "states": {engine.state.name: g(
+        "propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60 / engine.rated_speed}})
+    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
+    force = np.add(f_rp, f_cg)
+    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
+    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
+    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
+    np.testing.assert_allclose(force, ref_force, rtol=1e-9,
+                               atol=1e-9 * np.max(np.abs(ref_force)))
+    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
+                               atol=1e-9 * np.max(np.abs(ref_moment)))
