@@ -19,10 +19,13 @@ What is imported, and how (every approximation is an entry of
   flaps, speedbrakes, spoilers) has role ``none`` and is held in trim. The flight-control
   chain itself (commands, mixing, actuator lags and biases, feedback such as yaw
   dampers) is not imported: the surfaces are the inputs;
-- **propulsion**: turbines without afterburner and with ``direct`` thrusters at
-  steady state, one throttle control (:mod:`symfd.jsbsim.propulsion`); any other
-  engine (piston and propeller, rocket, augmented turbine) leaves the aircraft
-  without thrust, recorded;
+- **propulsion**: turbines with ``direct`` thrusters at steady state, afterburners
+  included (:mod:`symfd.jsbsim.propulsion`), or piston engines driving fixed-pitch or
+  constant-speed propellers with the propeller speed (and blade angle) as states
+  (:mod:`symfd.jsbsim.piston`; the aerodynamics may read the propellers' thrust
+  coefficient and induced velocity), on one throttle control; any other engine
+  (turboprop, turbine driving a propeller, supercharged piston, rocket, electric) or a
+  mix leaves the aircraft without thrust, recorded;
 - ``aero/stall-hyst-norm`` (stall hysteresis, a discrete memory) and
   ``gear/gear-pos-norm`` become settings, default 0 (unstalled branch, gear up).
 

@@ -31,7 +31,7 @@ data writing ``fcs/mixture-cmd-norm``); both magnetos are on; the manifold
 pressure has no lag (steady state); the engine is running whatever the RPM (JSBSim
 stops it below 0.8 idle RPM).
 
-**Propeller** (fixed pitch): with ``n`` [rev/s], ``J = V_x / (n D)``, ``V_x`` the
+**Propeller**: with ``n`` [rev/s], ``J = V_x / (n D)``, ``V_x`` the
 air velocity along the thruster axis at the c.g. (the rotation-induced velocity at
 the propeller, ``omega x r``, is neglected), ``M_tip = sqrt((pi n D)^2 + V_x^2) / a``::
 
@@ -42,6 +42,11 @@ The airframe gets the thrust along the thruster axis at its location shifted by
 JSBSim's P-factor, the reaction torque ``-sense P / Omega`` about the thruster axis
 and JSBSim's gyroscopic moment ``omega x H``, ``H = I_xx Omega sense s`` along the
 axis (``s = -1`` for ``<propeller version>`` above 1, else +1, as in JSBSim).
+A variable-pitch propeller in constant-speed mode reads C_T and C_P over J and the
+blade angle, its second state (``propeller_pitch_<i>`` [rad]); the governor moves it
+at ``(RPM - RPM_req)`` deg/s, ``RPM_req = minrpm + advance (maxrpm - minrpm)`` with the
+control :data:`ADVANCE` (JSBSim's ``fcs/advance-cmd-norm``), the blade angle held in
+``[minpitch, maxpitch]`` (:class:`Governor`).
 The propeller's induced velocity and thrust coefficient are properties the
 aerodynamics may read (``propulsion/engine[i]/prop-induced-velocity_fps``,
 ``.../thrust-coefficient``; ``propulsion/engine/...`` is engine 0).

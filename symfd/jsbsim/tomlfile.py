@@ -2,9 +2,11 @@
 
 ``symfd import-jsbsim NAME --out FILE.toml`` writes the aircraft with
 ``[aero] kind = "jsbsim"`` and, for turbine aircraft, ``[propulsion] kind =
-"jsbsim_turbines"``. The JSBSim function trees are kept as data, each element an
-array ``[tag, {attributes}, "text", children...]`` (the attribute table and the
-text only when present), e.g. ``["product", ["property", "aero/qbar-area"],
+"jsbsim_turbines"`` (afterburners as ``augmentation`` tables), for piston-propeller
+aircraft ``[propulsion] kind = "jsbsim_pistons"`` (each engine's ``<piston_engine>``,
+``<propeller>`` and ``<thruster>`` elements as data). The JSBSim function trees are
+kept as data, each element an array ``[tag, {attributes}, "text", children...]`` (the
+attribute table and the text only when present), e.g. ``["product", ["property", "aero/qbar-area"],
 ["value", "0.25"]]``, so the file can be read, edited and versioned and still means
 exactly what the XML meant. The recorded assumptions are in ``[aero] assumptions``
 and in the file's header comment.
