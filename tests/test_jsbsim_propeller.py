@@ -422,3 +422,30 @@ def test_aerodynamics_reading_the_propeller_equal_jsbsim(c172p_pair, h_ft, speed
                                atol=1e-9 * np.max(np.abs(ref_force)))
     np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
                                atol=1e-9 * np.max(np.abs(ref_moment)))
+
+
+@pytest.mark.parametrize("name", ["pa28", "f16"])
+def test_toml_round_trip_of_engines_is_exact(tmp_path, name, capsys):
+    """`symfd import-jsbsim NAME --out FILE.toml` keeps a constant-speed propeller (pa28)
+    and an afterburner (f16): the written file loads into the same engine states, and the
+    same thrust, moments and engine-state rates at a manoeuvring state, to the last bit."""
+    from symfd.aircraft import load_aircraft
+    from symfd.aircraft.aero import AeroInput
+    from symfd.cli import main
+
+    out = tmp_path / f"{name}.toml"
+    assert main(["import-jsbsim", f"jsbsim:{name}", "--out", str(out)]) == 0
+    capsys.readouterr()
+    direct, written = load_aircraft(f"jsbsim:{name}"), load_aircraft(out)
+    assert written.control_names == direct.control_names
+    assert [v.name for v in written.extra_states] == [v.name for v in direct.extra_states]
+    states = {v.name: 0.8 if v.unit == "-" else 0.3 for v in direct.extra_states}
+    inp = AeroInput(airspeed=60.0, alpha=0.07, beta=0.03, p=0.1, q=0.05, r=-0.04, mach=0.18,
+                    density=1.0, speed_of_sound=330.0, qbar=1800.0, altitude=1500.0,
+                    controls={c: 0.5 for c in direct.control_names}, cg=(0.1, 0.0, 0.05),
+                    states=states)
+    a, b = (ac.evaluate(ac.complete_input(inp)) for ac in (direct, written))
+    for key in ("force", "moment", "thrust", "thrust_moment"):
+        np.testing.assert_array_equal(np.ravel(getattr(a, key)), np.ravel(getattr(b, key)))
+    assert direct.state_derivatives(inp) == written.state_derivatives(inp)
+    assert np.ravel(a.thrust)[0] != 0.0
