@@ -90,8 +90,6 @@ def _symfd_input(fdm, aircraft) -> tuple[AeroInput, dict]:
                 if not mag}
     if "throttle" in aircraft.control_names:
         controls["throttle"] = g("fcs/throttle-pos-norm[0]")
-    if "propeller_advance" in aircraft.control_names:
-        controls["propeller_advance"] = g("fcs/advance-pos-norm[0]")
     settings = {s: g(p) for p, s in aircraft.aero.setting_properties.items()}
     cg = [(g("metrics/aero-rp-x-in") - g("inertia/cg-x-in")) * _IN,
           (g("inertia/cg-y-in") - g("metrics/aero-rp-y-in")) * _IN,

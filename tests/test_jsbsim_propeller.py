@@ -12,10 +12,11 @@ import pytest
 from scipy.optimize import brentq
 from test_jsbsim_import import _G_FT, _jsbsim_level_trim, _sandbox, _symfd_input
 
+from symfd.aircraft.aero import AeroInput
 from symfd.atmosphere import ConstantAtmosphere
 from symfd.eom import build_model
 from symfd.jsbsim import import_jsbsim
-from symfd.jsbsim.aero import FT, LBF, SLUG
+from symfd.jsbsim.aero import FT, LBF, PSF, SLUG
 from symfd.jsbsim.piston import MIXTURE
 from symfd.trim import trim
 
@@ -24,16 +25,21 @@ jsbsim = pytest.importorskip("jsbsim")
 _AIR = ("atmosphere/P-psf", "atmosphere/T-R", "propulsion/pt-lbs_sqft")
 
 
-@pytest.fixture(scope="module", params=["c172x", "c172r"])
-def piston_pair(request, tmp_path_factory):
-    """(JSBSim FGFDMExec, symfd import) of a piston-propeller aircraft, same stripped file."""
-    name = request.param
-    tmp = tmp_path_factory.mktemp(f"piston_{name}")
+def _pair(name, tmp_path_factory):
+    """(JSBSim FGFDMExec, symfd import) of aircraft ``name`` from the same stripped file;
+    the import makes the surface positions the controls (no flight-control chain)."""
+    tmp = tmp_path_factory.mktemp(name)
     xml = _sandbox(name, tmp)
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
     return fdm, import_jsbsim(xml)
+
+
+@pytest.fixture(scope="module", params=["c172x", "c172r"])
+def piston_pair(request, tmp_path_factory):
+    """(JSBSim FGFDMExec, symfd import) of a piston aircraft with a fixed-pitch propeller."""
+    return _pair(request.param, tmp_path_factory)
 
 
 def _steady_speed(propulsion, inp, overrides) -> float:
@@ -218,15 +224,6 @@ def test_level_trim_with_propeller_agrees_with_jsbsim_trim(piston_pair, tmp_path
     np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
 
 
-def _pair(name, tmp_path_factory):
-    tmp = tmp_path_factory.mktemp(f"ab_{name}")
-    xml = _sandbox(name, tmp)
-    fdm = jsbsim.FGFDMExec(str(tmp), None)
-    fdm.set_debug_level(0)
-    assert fdm.load_model(name)
-    return fdm, import_jsbsim(xml)
-
-
 @pytest.fixture(scope="module")
 def f16_pair(tmp_path_factory):
     """(JSBSim FGFDMExec, symfd import) of the f16: one F100 with augmethod 2 (its FCS
@@ -322,6 +319,17 @@ def governed_pair(request, tmp_path_factory):
     return _pair(request.param, tmp_path_factory)
 
 
+def _engine_input(fdm, controls):
+    """The AeroInput of JSBSim's air data with only the engine ``controls`` (what
+    :class:`~symfd.jsbsim.piston.PistonPropulsion` reads)."""
+    g = fdm.get_property_value
+    return AeroInput(airspeed=g("velocities/vt-fps") * FT, alpha=g("aero/alpha-rad"),
+                     beta=g("aero/beta-rad"), p=0.0, q=0.0, r=0.0, mach=g("velocities/mach"),
+                     density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
+                     speed_of_sound=g("atmosphere/a-fps") * FT, qbar=g("aero/qbar-psf") * PSF,
+                     altitude=g("position/h-sl-ft") * FT, controls=controls)
+
+
 def _with_states(inp, propulsion, speed, pitch_rad):
     engine = propulsion.engines[0]
     return type(inp)(**{**inp.__dict__, "states": {engine.state.name: speed,
@@ -350,10 +358,8 @@ def test_constant_speed_propeller_against_jsbsim(governed_pair):
     fdm["propulsion/engine[0]/constant-speed-mode"] = 1
     fdm.run_ic()
     fdm["propulsion/set-running"] = -1
-    inp, _ = _symfd_input(fdm, aircraft)
+    inp = _engine_input(fdm, {"throttle": 1.0, "propeller_advance": 0.0})
     over = {**{k: g(k) for k in _AIR}, MIXTURE: 1.3 * g("atmosphere/delta")}
-    inp = type(inp)(**{**inp.__dict__, "controls": {**inp.controls, "throttle": 1.0,
-                                                   "propeller_advance": 0.0}})
     assert g("propulsion/engine[0]/blade-angle") == governor.max_pitch
     held = math.radians(governor.max_pitch)
 
@@ -430,7 +436,6 @@ def test_toml_round_trip_of_engines_is_exact(tmp_path, name, capsys):
     and an afterburner (f16): the written file loads into the same engine states, and the
     same thrust, moments and engine-state rates at a manoeuvring state, to the last bit."""
     from symfd.aircraft import load_aircraft
-    from symfd.aircraft.aero import AeroInput
     from symfd.cli import main
 
     out = tmp_path / f"{name}.toml"

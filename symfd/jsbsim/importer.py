@@ -577,7 +577,7 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
                        constants, control_props, setting_props, geometry.b / FT,
                        geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
                        tuple(assumptions),
-                       propulsion if isinstance(propulsion, PistonPropulsion) else None)
+                       engines=propulsion if isinstance(propulsion, PistonPropulsion) else None)
     if propulsion is not None:
         controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=getattr(
             propulsion, "throttle_max", 1.0), role="thrust",

@@ -241,7 +241,7 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
         {k: str(v) for k, v in t["setting_properties"].items()}, geometry.b / FT,
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
         tuple(str(a) for a in t.get("assumptions", ())),
-        propulsion if isinstance(propulsion, PistonPropulsion) else None)
+        engines=propulsion if isinstance(propulsion, PistonPropulsion) else None)
     return model
 
 
