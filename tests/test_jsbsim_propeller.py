@@ -454,3 +454,81 @@ def test_toml_round_trip_of_engines_is_exact(tmp_path, name, capsys):
         np.testing.assert_array_equal(np.ravel(getattr(a, key)), np.ravel(getattr(b, key)))
     assert direct.state_derivatives(inp) == written.state_derivatives(inp)
     assert np.ravel(a.thrust)[0] != 0.0
+
+
+_TURBOPROP = """<?xml version="1.0"?>
+<turboprop_engine name="tp">
+ <idlen1>60</idlen1><maxn1>100</maxn1><maxpower>500</maxpower>
+ <ielumaxtorque unit="FT*LB">1000</ielumaxtorque>
+ <function name="EnginePowerVC"><table>
+  <independentVar lookup="row">atmosphere/P-psf</independentVar>
+  <independentVar lookup="column">velocities/ve-kts</independentVar>
+  <tableData>
+          0    200
+   1000  0.4   0.5
+   2000  0.9   1.1
+  </tableData></table></function>
+ <table name="EnginePowerRPM_N1" type="internal"><tableData>
+          60    100
+   1000   50    300
+   3000  150    700
+ </tableData></table>
+</turboprop_engine>
+"""
+_PROPELLER = """<?xml version="1.0"?>
+<propeller name="p"><ixx>5</ixx><diameter unit="IN">96</diameter><gearratio>10</gearratio>
+ <minpitch>20</minpitch><maxpitch>20</maxpitch>
+ <table name="C_THRUST" type="internal"><tableData> 0 0.10 2 -0.10 </tableData></table>
+ <table name="C_POWER" type="internal"><tableData> 0 0.05 2 0.01 </tableData></table>
+</propeller>
+"""
+
+
+def test_turboprop_power_against_its_tables(tmp_path):
+    """An FGTurboProp at steady state, by hand from its tables: N1 = 60 + 40 T, power =
+    EnginePowerRPM_N1(N, N1) EnginePowerVC(p, V_e) (bilinear), capped at maxpower; at the
+    steady propeller speed the engine power equals C_P rho n^3 D^5 and T = C_T rho n^2 D^4
+    (C_T, C_P linear in J)."""
+    from symfd.aircraft.aero import AeroInput
+    from symfd.jsbsim.piston import build_piston_propulsion
+    from symfd.jsbsim.xmlsafe import parse_xml
+
+    (tmp_path / "tp.xml").write_text(_TURBOPROP)
+    (tmp_path / "p.xml").write_text(_PROPELLER)
+    (tmp_path / "t.xml").write_text("<thruster><location unit='IN'><x>0</x></location>"
+                                    "</thruster>")
+    nodes = [parse_xml(tmp_path / f) for f in ("tp.xml", "p.xml", "t.xml")]
+    propulsion = build_piston_propulsion([tuple(nodes)], [(1.0, 0.0, 0.0)], "throttle")
+    engine = propulsion.engines[0]
+    air = {"atmosphere/P-psf": 1500.0, "velocities/ve-kts": 100.0}
+    throttle, rpm = 0.5, 2000.0
+    n1 = 60 + 40 * throttle                                     # 80: halfway in N1
+    table = (0.5 * (50 + 300) + 0.5 * (150 + 700)) / 2          # halfway in RPM too
+    factor = (0.4 + 0.5 + 0.9 + 1.1) / 4                        # halfway in p and V_e
+    assert n1 == 80.0
+    assert engine.engine.power_hp(rpm, throttle, air) == pytest.approx(table * factor,
+                                                                        rel=1e-14)
+    assert engine.engine.power_hp(3000.0, 1.0, {**air, "atmosphere/P-psf": 2000.0}) == 500.0
+    speed, rho, d = 68.0, 1.0, 8.0
+    inp = AeroInput(airspeed=speed, alpha=0.0, beta=0.0, p=0.0, q=0.0, r=0.0, mach=0.2,
+                    density=rho, speed_of_sound=340.0, qbar=0.5 * rho * speed**2,
+                    altitude=1000.0, controls={"throttle": throttle})
+
+    def rate(n):
+        state = type(inp)(**{**inp.__dict__, "states": {engine.state.name: n}})
+        return float(propulsion.state_derivatives(state)[engine.state.name])
+
+    n = brentq(rate, 0.1, 30.0, xtol=1e-15, rtol=1e-15)
+    rps = n * engine.rated_speed / (2 * math.pi)
+    assert engine.rated_speed == pytest.approx(3000 / 10 * 2 * math.pi / 60, rel=1e-15)
+    j = speed / FT / (rps * d)
+    rho_ft = rho / (SLUG / FT**3)
+    state = type(inp)(**{**inp.__dict__, "states": {engine.state.name: n}})
+    values = propulsion.engine_values(state)[0]
+    air_now = propulsion.air(inp)
+    assert values["power"] / 550 == pytest.approx(engine.engine.power_hp(
+        rps * 60 * 10, throttle, air_now), rel=1e-12)
+    assert values["power"] == pytest.approx((0.05 - 0.02 * j) * rho_ft * rps**3 * d**5,
+                                            rel=1e-9)
+    assert values["thrust"] == pytest.approx((0.10 - 0.10 * j) * rho_ft * rps**2 * d**4,
+                                             rel=1e-12)

@@ -20,12 +20,12 @@ What is imported, and how (every approximation is an entry of
   chain itself (commands, mixing, actuator lags and biases, feedback such as yaw
   dampers) is not imported: the surfaces are the inputs;
 - **propulsion**: turbines with ``direct`` thrusters at steady state, afterburners
-  included (:mod:`symfd.jsbsim.propulsion`), or piston engines driving fixed-pitch or
-  constant-speed propellers with the propeller speed (and blade angle) as states
-  (:mod:`symfd.jsbsim.piston`; the aerodynamics may read the propellers' thrust
-  coefficient and induced velocity), on one throttle control; any other engine
-  (turboprop, turbine driving a propeller, supercharged piston, rocket, electric) or a
-  mix leaves the aircraft without thrust, recorded;
+  included (:mod:`symfd.jsbsim.propulsion`), or piston engines or turboprops driving
+  fixed-pitch or constant-speed propellers with the propeller speed (and blade angle)
+  as states (:mod:`symfd.jsbsim.piston`; the aerodynamics may read the propellers'
+  thrust coefficient and induced velocity), on one throttle control; any other engine
+  (turbine driving a propeller, supercharged piston, rocket, electric) or a mix leaves
+  the aircraft without thrust, recorded;
 - ``aero/stall-hyst-norm`` (stall hysteresis, a discrete memory) and
   ``gear/gear-pos-norm`` become settings, default 0 (unstalled branch, gear up).
 
@@ -54,7 +54,9 @@ from symfd.jsbsim.functions import UnsupportedConstructError, properties_read
 from symfd.jsbsim.piston import (
     GOVERNOR_ASSUMPTION,
     PISTON_ASSUMPTION,
+    TURBOPROP_ASSUMPTION,
     PistonPropulsion,
+    TurbopropEngine,
     advance_control,
     build_piston_propulsion,
     mixture_function,
@@ -418,14 +420,14 @@ def _augmentation(spec: Node) -> Augmentation | str | None:
 
 def _pistons(root: Node, engines: list[Node], folders: list[Path], rp: np.ndarray
              ) -> PistonPropulsion | str | None:
-    """Piston propulsion if every engine is a piston engine with a propeller, why not if
-    one of them is unsupported, None if they are not all piston engines."""
+    """Piston (or turboprop) propulsion if every engine is one with a propeller, why not
+    if one of them is unsupported, None if they are not all such engines."""
     found, positions = [], []
     for engine in engines:
         spec = parse_xml(resolve_include(engine.attrib.get("file", ""), folders, ".xml",
                                          engine.where))
         thruster = engine.find("thruster")
-        if spec.tag != "piston_engine" or thruster is None:
+        if spec.tag not in ("piston_engine", "turboprop_engine") or thruster is None:
             return None
         prop = parse_xml(resolve_include(thruster.attrib.get("file", ""), folders, ".xml",
                                          thruster.where))
@@ -452,6 +454,8 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
                    f"from the automatic mixture control ({pistons.mixture.where})")
         assumptions.append(PISTON_ASSUMPTION.format(n=len(pistons.engines), throttle=THROTTLE,
                                                     mixture=mixture))
+        if any(isinstance(e.engine, TurbopropEngine) for e in pistons.engines):
+            assumptions.append(TURBOPROP_ASSUMPTION)
         if pistons.governed:
             assumptions.append(GOVERNOR_ASSUMPTION)
         return pistons

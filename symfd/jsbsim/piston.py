@@ -64,7 +64,7 @@ from symfd.aircraft.aero import AeroInput
 from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
 from symfd.errors import AircraftError, UnsupportedConstructError
-from symfd.jsbsim.aero import FT, LBF, PSF, SLUG
+from symfd.jsbsim.aero import FT, KT, LBF, PSF, SLUG
 from symfd.jsbsim.functions import _grid_1d, _grid_2d, evaluate, interp1, properties_read
 from symfd.jsbsim.xmlsafe import Node
 from symfd.model import Variable
@@ -73,7 +73,7 @@ if TYPE_CHECKING:
     from symfd.aircraft import Control
 
 __all__ = ["ADVANCE", "Governor", "PistonEngine", "PistonPropulsion", "Propeller",
-           "PropellerEngine", "PropellerTable", "propeller_engine"]
+           "PropellerEngine", "PropellerTable", "TurbopropEngine", "propeller_engine"]
 
 HP_FTLBS = 550.0
 """JSBSim's hp -> ft lbf/s."""
@@ -90,6 +90,9 @@ STANDARD_PRESSURE = 101320.73
 
 MIXTURE = "fcs/mixture-pos-norm"
 """The mixture property [-] (1.3 x mixture is the sea-level equivalence ratio)."""
+
+SEA_LEVEL_DENSITY = 1.225
+"""Standard sea-level density [kg/m^3] of the equivalent airspeed ``velocities/ve-kts``."""
 
 _DEFAULT_MIXTURE = (
     [0.05, 0.05137, 0.05179, 0.0543, 0.05842, 0.06312, 0.06942, 0.07786, 0.08845, 0.0927,
@@ -296,6 +299,77 @@ class PropellerTable:
         return per_column[0] if not self.columns else interp1(y, self.columns, per_column)
 
 
+_TURBOPROP_KEYS = {"milthrust", "idlen1", "maxn1", "maxpower", "psfc", "n1idle_max_delay",
+                   "maxstartingtime", "startern1", "ielumaxtorque", "itt_delay", "betarangeend",
+                   "reversemaxpower", "idlefuelflow", "function", "table"}
+"""The ``<turboprop_engine>`` elements read or ignored (they do not change the steady power)."""
+
+
+@dataclass(frozen=True)
+class TurbopropEngine:
+    """The steady power of one ``FGTurboProp`` (``Run`` at its steady N1).
+
+    ``N1 = idle_n1 + T (max_n1 - idle_n1)``; power [hp] ``min(EnginePowerRPM_N1(N, N1)
+    EnginePowerVC, max_power)`` at the engine speed ``N`` [rev/min], ``EnginePowerVC`` the
+    file's function (or table) of the air data.
+    """
+
+    name: str
+    idle_n1: float
+    max_n1: float
+    max_power: float
+    power_table: PropellerTable
+    air_factor: Node
+    max_rpm: float
+
+    @classmethod
+    def from_node(cls, spec: Node) -> TurbopropEngine:
+        """The engine of a ``<turboprop_engine>`` element.
+
+        Raises
+        ------
+        UnsupportedConstructError
+            An element not in ``_TURBOPROP_KEYS``, a ``<function>`` other than
+            ``EnginePowerVC``.
+        AircraftError
+            Missing ``EnginePowerRPM_N1`` or ``EnginePowerVC``.
+        """
+        for child in spec.children:
+            if child.tag not in _TURBOPROP_KEYS or (
+                    child.tag == "function" and child.attrib.get("name") != "EnginePowerVC"):
+                raise UnsupportedConstructError(f"<turboprop_engine> <{child.tag}>", child.where)
+        named = {t.attrib.get("name"): t for t in (*spec.findall("table"),
+                                                   *spec.findall("function"))}
+        missing = [k for k in ("EnginePowerRPM_N1", "EnginePowerVC") if k not in named]
+        if missing:
+            raise AircraftError(f"{spec.where}: <turboprop_engine>: expected tables or "
+                                f"functions {missing}")
+        table = PropellerTable.from_node(named["EnginePowerRPM_N1"], True)
+
+        def number(tag: str, default: float) -> float:
+            node = spec.find(tag)
+            return default if node is None else node.number()
+
+        return cls(name=spec.attrib.get("name", ""), idle_n1=number("idlen1", 30.0),
+                   max_n1=number("maxn1", 100.0), max_power=number("maxpower", 100.0),
+                   power_table=table, air_factor=named["EnginePowerVC"],
+                   max_rpm=table.rows[-1])
+
+    def power_hp(self, rpm: Scalar, throttle: Scalar, air: Mapping[str, Scalar],
+                 mixture: float = 1.0) -> Scalar:
+        """Shaft power [hp] at the engine speed ``rpm`` and ``throttle`` (``air``: the
+        properties ``EnginePowerVC`` reads; ``mixture`` unused)."""
+        def resolve(name: str, node: Node) -> Scalar:
+            if name not in air:
+                raise UnsupportedConstructError(f"property {name!r} in EnginePowerVC",
+                                                node.where)
+            return air[name]
+
+        n1 = self.idle_n1 + throttle * (self.max_n1 - self.idle_n1)
+        power = self.power_table(rpm, n1) * evaluate(self.air_factor, resolve)
+        return bk.where(power > self.max_power, self.max_power, power)
+
+
 @dataclass(frozen=True)
 class Governor:
     """The constant-speed mode of a variable-pitch ``FGPropeller``: the blade angle
@@ -416,7 +490,7 @@ class PropellerEngine:
     pitch_state : the blade-angle state of a constant-speed propeller, or None
     """
 
-    engine: PistonEngine
+    engine: PistonEngine | TurbopropEngine
     propeller: Propeller
     position: tuple[float, float, float]
     rotation: tuple[tuple[float, ...], ...]
@@ -541,7 +615,9 @@ def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
     if p_factor < 0:
         raise AircraftError(f"{p_node.where}: <p_factor>: expected a value >= 0, got "
                             f"{p_factor!r}")
-    engine, prop = PistonEngine.from_node(spec), Propeller.from_node(propeller)
+    engine = (TurbopropEngine if spec.tag == "turboprop_engine" else PistonEngine).from_node(
+        spec)
+    prop = Propeller.from_node(propeller)
     rated = engine.max_rpm / prop.gear_ratio
     state = Variable(f"propeller_speed_{index}", "-",
                      f"speed of propeller {index} over its rated {rated:.6g} rev/min (the "
@@ -593,12 +669,14 @@ class PistonPropulsion:
 
     def air(self, inp: AeroInput) -> dict[str, Scalar]:
         """JSBSim's ambient pressure [psf], temperature [R], pitot total pressure [psf]
-        (from the density and speed of sound, as symfd's atmospheres) and the mixture
+        (from the density and speed of sound, as symfd's atmospheres), equivalent airspeed
+        [kt] and the mixture
         ``fcs/mixture-pos-norm`` (:attr:`mixture`'s function of these, else 1) at ``inp``."""
         temperature = inp.speed_of_sound**2 / (GAMMA * R_AIR)
         pressure = inp.density * R_AIR * temperature
         out = {"atmosphere/P-psf": pressure / PSF, "atmosphere/T-R": temperature * 1.8,
-               "propulsion/pt-lbs_sqft": _total_pressure(inp.mach, pressure) / PSF}
+               "propulsion/pt-lbs_sqft": _total_pressure(inp.mach, pressure) / PSF,
+               "velocities/ve-kts": bk.sqrt(2 * inp.qbar / SEA_LEVEL_DENSITY) / KT}
 
         def resolve(name: str, node: Node) -> Scalar:
             if name not in out:
@@ -683,6 +761,13 @@ class PistonPropulsion:
 
 
 
+TURBOPROP_ASSUMPTION = (
+    "turboprop(s) (FGTurboProp) at steady state: N1 = idlen1 + throttle (maxn1 - idlen1), "
+    "power = EnginePowerRPM_N1(RPM, N1) EnginePowerVC, at most maxpower; no N1 lag, no IELU "
+    "torque limiter, no beta range or reverse; equivalent airspeed from sea-level density "
+    "1.225 kg/m^3")
+"""The recorded assumption of turboprop engines."""
+
 GOVERNOR_ASSUMPTION = (
     f"constant-speed propeller(s): blade angle a state (propeller_pitch_<i>), moving at "
     f"(RPM - RPM_req) deg/s with RPM_req = minrpm + {ADVANCE} (maxrpm - minrpm) as in "
@@ -693,7 +778,7 @@ GOVERNOR_ASSUMPTION = (
 """The recorded assumption of constant-speed propellers."""
 
 PISTON_ASSUMPTION = (
-    "{n} piston engine(s) with propeller(s) (FGPiston, FGPropeller) on one "
+    "{n} engine(s) with propeller(s) (FGPiston or FGTurboProp, FGPropeller) on one "
     "control {throttle!r} = every fcs/throttle-pos-norm: propeller speed a state "
     "(propeller_speed_<i>, over the rated speed; I_xx of the propeller), steady at trim; "
     "mixture {mixture}, both magnetos, manifold pressure without lag, engine running at "
@@ -731,7 +816,8 @@ def build_piston_propulsion(engines: Sequence[tuple[Node, Node, Node]],
                             mixture: Node | None = None) -> PistonPropulsion:
     """The propulsion of ``(piston_engine, propeller, thruster)`` elements at
     ``positions`` (body axes from the reference point [m]), one throttle control, the
-    mixture function (:func:`mixture_function`) or None (mixture 1).
+    mixture function (:func:`mixture_function`) or None (mixture 1). An engine element
+    may also be a ``<turboprop_engine>`` (:class:`TurbopropEngine`).
 
     Raises
     ------

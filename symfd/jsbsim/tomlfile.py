@@ -3,11 +3,12 @@
 ``symfd import-jsbsim NAME --out FILE.toml`` writes the aircraft with
 ``[aero] kind = "jsbsim"`` and, for turbine aircraft, ``[propulsion] kind =
 "jsbsim_turbines"`` (afterburners as ``augmentation`` tables), for piston-propeller
-aircraft ``[propulsion] kind = "jsbsim_pistons"`` (each engine's ``<piston_engine>``,
-``<propeller>`` and ``<thruster>`` elements as data). The JSBSim function trees are
-kept as data, each element an array ``[tag, {attributes}, "text", children...]`` (the
-attribute table and the text only when present), e.g. ``["product", ["property", "aero/qbar-area"],
-["value", "0.25"]]``, so the file can be read, edited and versioned and still means
+and turboprop aircraft ``[propulsion] kind = "jsbsim_pistons"`` (each engine's
+``<piston_engine>`` or ``<turboprop_engine>``, ``<propeller>`` and ``<thruster>``
+elements as data). The JSBSim function trees are kept as data, each element an array
+``[tag, {attributes}, "text", children...]`` (the attribute table and the text only
+when present), e.g. ``["product", ["property", "aero/qbar-area"], ["value", "0.25"]]``,
+so the file can be read, edited and versioned and still means
 exactly what the XML meant. The recorded assumptions are in ``[aero] assumptions``
 and in the file's header comment.
 """
@@ -281,7 +282,8 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
 
 def read_jsbsim_pistons(t: Mapping[str, Any], fail: Fail, source: str) -> PistonPropulsion:
     """The ``[propulsion] kind = "jsbsim_pistons"`` table of an aircraft file: each engine's
-    ``<piston_engine>``, ``<propeller>`` and ``<thruster>`` elements as data."""
+    ``<piston_engine>`` (or ``<turboprop_engine>``), ``<propeller>`` and ``<thruster>``
+    elements as data."""
     _keys(t, "propulsion", fail, ("kind", "throttle", "engines"), ("mixture",))
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
