@@ -5,6 +5,8 @@ that open no sockets and write no files: see test_jsbsim_import)."""
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -532,3 +534,51 @@ def test_turboprop_power_against_its_tables(tmp_path):
                                             rel=1e-9)
     assert values["thrust"] == pytest.approx((0.10 - 0.10 * j) * rho_ft * rps**2 * d**4,
                                              rel=1e-12)
+
+
+def _tiny_propeller_aircraft(tmp_path, engine: str, propeller: str = _PROPELLER,
+                             p_factor: str = "10") -> Path:
+    """test_jsbsim_import's small aircraft with one engine driving a propeller."""
+    from test_jsbsim_import import _TINY
+
+    (tmp_path / "Engines").mkdir()
+    (tmp_path / "Engines" / "eng.xml").write_text(engine)
+    (tmp_path / "Engines" / "prop.xml").write_text(propeller)
+    propulsion = ("<propulsion><engine file='eng'><thruster file='prop'><location unit='IN'>"
+                  f"<x>50</x><y>0</y><z>0</z></location><p_factor>{p_factor}</p_factor></thruster>"
+                  "</engine></propulsion>")
+    xml = tmp_path / "tiny.xml"
+    xml.write_text(_TINY.replace(" <aerodynamics>", propulsion + "\n <aerodynamics>"))
+    return xml
+
+
+@pytest.mark.parametrize("engine, propeller, p_factor, message", [
+    ("<piston_engine><displacement unit='GALLON'>300</displacement></piston_engine>",
+     _PROPELLER, "10", r"eng\.xml:1: <displacement unit='GALLON'>: expected one of \['CC', "
+                       r"'IN3', 'M3'\]"),
+    (_TURBOPROP, _PROPELLER, "-1", r"tiny\.xml:\d+: <p_factor>: expected a value >= 0, got "
+                                   r"-1\.0"),
+    (_TURBOPROP, _PROPELLER.replace("C_POWER", "C_Q"), "10",
+     r"prop\.xml:2: <propeller>: expected a <table name='C_POWER'>, got tables "
+     r"\['C_Q', 'C_THRUST'\]"),
+])
+def test_bad_engine_data_is_one_line(tmp_path, capsys, engine, propeller, p_factor, message):
+    """Bad engine or propeller data: `symfd import-jsbsim` exits 2 with one line naming the
+    file:line, the bad value and what was expected."""
+    from symfd.cli import main
+
+    xml = _tiny_propeller_aircraft(tmp_path, engine, propeller, p_factor)
+    assert main(["import-jsbsim", str(xml)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert re.search(message, err), err
+
+
+def test_unsupported_engine_is_recorded_by_name(tmp_path):
+    """A supercharged piston engine is not imported: the aircraft has no thrust and the
+    recorded assumption names the construct and its file:line."""
+    engine = "<piston_engine>\n<numboostspeeds>1</numboostspeeds>\n</piston_engine>"
+    imported = import_jsbsim(_tiny_propeller_aircraft(tmp_path, engine))
+    assert imported.aircraft.propulsion is None
+    assert any(re.search(r"no thrust \(supercharged <piston_engine> \(numboostspeeds\) "
+                         r"\(.*eng\.xml:2\)\)", a) for a in imported.assumptions)
