@@ -689,11 +689,10 @@ class PistonPropulsion:
     @property
     def state_guess(self) -> dict[str, float]:
         """A start for trim: each propeller at its rated speed (state 1), a constant-speed
-        one at mid blade angle."""
+        one at its coarse limit (where JSBSim's default advance 0 holds it in cruise)."""
         out = {e.state.name: 1.0 for e in self.engines}
-        out.update({e.pitch_state.name: math.radians(0.5 * (
-            e.propeller.governor.min_pitch + e.propeller.governor.max_pitch))
-            for e in self.engines if e.pitch_state is not None})
+        out.update({e.pitch_state.name: math.radians(e.propeller.governor.max_pitch)
+                    for e in self.engines if e.pitch_state is not None})
         return out
 
     def _states(self, inp: AeroInput) -> list[tuple[Scalar, Scalar, Scalar]]:
