@@ -340,7 +340,8 @@ def _with_states(inp, propulsion, speed, pitch_rad):
 
 def test_constant_speed_propeller_against_jsbsim(governed_pair):
     """A constant-speed propeller at full throttle (JSBSim's ``set-running`` steady state,
-    mixture 1.3 p/p_sl). (1) JSBSim's default advance 0 asks for ``minrpm``: the governor
+    mixture 1.3 p/p_sl). (1) JSBSim's default advance 0 (symfd's propeller_rpm_reduction
+    1) asks for ``minrpm``: the governor
     holds the blade at ``maxpitch`` and the propeller settles at a higher speed; symfd's
     pitch state then runs beyond the range (a steady state of its return), and its
     steady speed, thrust and blade angle equal JSBSim's to 1e-9. (2) With advance 0.8
@@ -360,7 +361,7 @@ def test_constant_speed_propeller_against_jsbsim(governed_pair):
     fdm["propulsion/engine[0]/constant-speed-mode"] = 1
     fdm.run_ic()
     fdm["propulsion/set-running"] = -1
-    inp = _engine_input(fdm, {"throttle": 1.0, "propeller_advance": 0.0})
+    inp = _engine_input(fdm, {"throttle": 1.0, "propeller_rpm_reduction": 1.0})
     over = {**{k: g(k) for k in _AIR}, MIXTURE: 1.3 * g("atmosphere/delta")}
     assert g("propulsion/engine[0]/blade-angle") == governor.max_pitch
     held = math.radians(governor.max_pitch)
@@ -384,7 +385,8 @@ def test_constant_speed_propeller_against_jsbsim(governed_pair):
     pitch = brentq(lambda b: speed_rate(n_req, b), math.radians(governor.min_pitch),
                    math.radians(governor.max_pitch), xtol=1e-15, rtol=1e-15)
     governed = type(inp)(**{**_with_states(inp, propulsion, n_req, pitch).__dict__,
-                            "controls": {**inp.controls, "propeller_advance": advance}})
+                            "controls": {**inp.controls,
+                                         "propeller_rpm_reduction": 1.0 - advance}})
     assert propulsion.state_derivatives(governed, over)[engine.pitch_state.name] == (
         pytest.approx(0.0, abs=1e-9))
     fdm["propulsion/engine[0]/constant-speed-mode"] = 0
@@ -582,3 +584,29 @@ def test_unsupported_engine_is_recorded_by_name(tmp_path):
     assert imported.aircraft.propulsion is None
     assert any(re.search(r"no thrust \(supercharged <piston_engine> \(numboostspeeds\) "
                          r"\(.*eng\.xml:2\)\)", a) for a in imported.assumptions)
+
+
+@pytest.mark.parametrize("name", ["pa28", "c182"])
+@pytest.mark.parametrize("maneuver", [{}, {"maneuver": "turn", "turn_rate": 0.05}])
+def test_constant_speed_trim_is_a_governor_steady_state(name, maneuver):
+    """Level flight and a 3 deg/s turn at the reference condition trim (to 1e-8) with
+    the propeller governed at maxrpm (propeller_rpm_reduction 0): JSBSim's governor law
+    is steady either at RPM = maxrpm with the blade inside [minpitch, maxpitch], or with
+    the blade at a limit and the RPM on that limit's side (fine: below, coarse: above)."""
+    from symfd.aircraft import load_aircraft
+
+    aircraft = load_aircraft(f"jsbsim:{name}")
+    model = build_model(aircraft)
+    result = trim(model, altitude=1000.0, airspeed=aircraft.reference_condition["airspeed"],
+                  **maneuver)
+    assert result.max_residual < 1e-8
+    engine = aircraft.propulsion.engines[0]
+    governor = engine.propeller.governor
+    states = list(model.states.names)
+    rpm = result.x[states.index(engine.state.name)] * engine.rated_speed * 60 / (2 * math.pi)
+    blade = float(engine.blade_angle(result.x[states.index(engine.pitch_state.name)]))
+    if governor.min_pitch < blade < governor.max_pitch:
+        assert rpm == pytest.approx(governor.max_rpm, rel=1e-9)
+    else:
+        assert (blade == governor.min_pitch and rpm < governor.max_rpm) or (
+            blade == governor.max_pitch and rpm > governor.max_rpm)

@@ -57,8 +57,8 @@ from symfd.jsbsim.piston import (
     TURBOPROP_ASSUMPTION,
     PistonPropulsion,
     TurbopropEngine,
-    advance_control,
     build_piston_propulsion,
+    governor_control,
     mixture_function,
 )
 from symfd.jsbsim.propulsion import (
@@ -587,7 +587,7 @@ def import_jsbsim(name_or_path: str | os.PathLike[str]) -> JSBSimImport:
             propulsion, "throttle_max", 1.0), role="thrust",
                                 description="JSBSim fcs/throttle-pos-norm of every engine"))
     if getattr(propulsion, "governed", False):
-        controls.append(advance_control())
+        controls.append(governor_control())
     _dry_run(model, controls, settings, tuple(v.name for v in getattr(
         propulsion, "state_variables", ())))
     name = root.attrib.get("name", path.stem)

@@ -44,8 +44,10 @@ and JSBSim's gyroscopic moment ``omega x H``, ``H = I_xx Omega sense s`` along t
 axis (``s = -1`` for ``<propeller version>`` above 1, else +1, as in JSBSim).
 A variable-pitch propeller in constant-speed mode reads C_T and C_P over J and the
 blade angle, its second state (``propeller_pitch_<i>`` [rad]); the governor moves it
-at ``(RPM - RPM_req)`` deg/s, ``RPM_req = minrpm + advance (maxrpm - minrpm)`` with the
-control :data:`ADVANCE` (JSBSim's ``fcs/advance-cmd-norm``), the blade angle held in
+at ``(RPM - RPM_req)`` deg/s, ``RPM_req = minrpm + advance (maxrpm - minrpm)``, JSBSim's
+``fcs/advance-cmd-norm`` ``advance = 1 - c`` with the control ``c`` :data:`RPM_REDUCTION`
+(held at 0 in trim: governed at ``maxrpm``; JSBSim's default advance 0 would govern at
+``minrpm``, too slow to cruise for most of the shipped aircraft), the blade angle held in
 ``[minpitch, maxpitch]`` (:class:`Governor`).
 The propeller's induced velocity and thrust coefficient are properties the
 aerodynamics may read (``propulsion/engine[i]/prop-induced-velocity_fps``,
@@ -72,8 +74,9 @@ from symfd.model import Variable
 if TYPE_CHECKING:
     from symfd.aircraft import Control
 
-__all__ = ["ADVANCE", "Governor", "PistonEngine", "PistonPropulsion", "Propeller",
-           "PropellerEngine", "PropellerTable", "TurbopropEngine", "propeller_engine"]
+__all__ = ["RPM_REDUCTION", "Governor", "PistonEngine", "PistonPropulsion", "Propeller",
+           "PropellerEngine", "PropellerTable", "TurbopropEngine", "governor_control",
+           "propeller_engine"]
 
 HP_FTLBS = 550.0
 """JSBSim's hp -> ft lbf/s."""
@@ -588,8 +591,9 @@ PITCH_RETURN = 10.0
 """Rate [1/s] at which a constant-speed propeller's pitch state beyond the blade-angle
 range returns to it (JSBSim holds the angle at the limit instead)."""
 
-ADVANCE = "propeller_advance"
-"""The control of the governed propeller speed [-] (JSBSim ``fcs/advance-cmd-norm``)."""
+RPM_REDUCTION = "propeller_rpm_reduction"
+"""The control of the governed propeller speed [-]: 0 at ``maxrpm``, 1 at ``minrpm``
+(``1 -`` JSBSim's ``fcs/advance-cmd-norm``)."""
 
 
 def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
@@ -664,7 +668,7 @@ class PistonPropulsion:
 
     @property
     def governed(self) -> bool:
-        """Whether a propeller is constant-speed (then :data:`ADVANCE` is a control)."""
+        """Whether a propeller is constant-speed (then :data:`RPM_REDUCTION` is a control)."""
         return any(e.pitch_state is not None for e in self.engines)
 
     def air(self, inp: AeroInput) -> dict[str, Scalar]:
@@ -689,10 +693,11 @@ class PistonPropulsion:
     @property
     def state_guess(self) -> dict[str, float]:
         """A start for trim: each propeller at its rated speed (state 1), a constant-speed
-        one at its coarse limit (where JSBSim's default advance 0 holds it in cruise)."""
+        one at mid blade angle."""
         out = {e.state.name: 1.0 for e in self.engines}
-        out.update({e.pitch_state.name: math.radians(e.propeller.governor.max_pitch)
-                    for e in self.engines if e.pitch_state is not None})
+        out.update({e.pitch_state.name: math.radians(0.5 * (
+            e.propeller.governor.min_pitch + e.propeller.governor.max_pitch))
+            for e in self.engines if e.pitch_state is not None})
         return out
 
     def _states(self, inp: AeroInput) -> list[tuple[Scalar, Scalar, Scalar]]:
@@ -720,7 +725,8 @@ class PistonPropulsion:
         for e, (w, pitch, state) in zip(self.engines, self._states(inp), strict=True):
             out[e.state.name] = e.rate(inp, w, pitch, throttle, air) / e.rated_speed
             if e.pitch_state is not None:
-                out[e.pitch_state.name] = e.pitch_rate(w, state, inp.controls[ADVANCE])
+                out[e.pitch_state.name] = e.pitch_rate(w, state,
+                                                       1.0 - inp.controls[RPM_REDUCTION])
         return out
 
     def thrust(self, inp: AeroInput, overrides: Mapping[str, Scalar] | None = None
@@ -769,9 +775,10 @@ TURBOPROP_ASSUMPTION = (
 
 GOVERNOR_ASSUMPTION = (
     f"constant-speed propeller(s): blade angle a state (propeller_pitch_<i>), moving at "
-    f"(RPM - RPM_req) deg/s with RPM_req = minrpm + {ADVANCE} (maxrpm - minrpm) as in "
-    f"FGPropeller, the control {ADVANCE} (fcs/advance-cmd-norm) held at 0 in trim as "
-    f"JSBSim's default; a pitch state beyond the blade-angle range returns at "
+    f"(RPM - RPM_req) deg/s with RPM_req = maxrpm - {RPM_REDUCTION} (maxrpm - minrpm) as "
+    f"in FGPropeller (fcs/advance-cmd-norm = 1 - {RPM_REDUCTION}); the control held at 0 "
+    f"in trim, governing at maxrpm (JSBSim's default advance 0 governs at minrpm); a "
+    f"pitch state beyond the blade-angle range returns at "
     f"{PITCH_RETURN:g} 1/s (JSBSim holds it at the limit: the same steady states); no "
     "feathering or reverse")
 """The recorded assumption of constant-speed propellers."""
@@ -787,13 +794,14 @@ PISTON_ASSUMPTION = (
 """The recorded assumption of an aircraft with :class:`PistonPropulsion`."""
 
 
-def advance_control() -> Control:
-    """The :data:`ADVANCE` control of constant-speed propellers (role none: held in trim)."""
+def governor_control() -> Control:
+    """The :data:`RPM_REDUCTION` control of constant-speed propellers (role none: held in
+    trim at 0, governing at ``maxrpm``)."""
     from symfd.aircraft import Control
 
-    return Control(name=ADVANCE, unit="-", min=0.0, max=1.0, role="none",
-                   description="JSBSim fcs/advance-cmd-norm of every constant-speed "
-                               "propeller: governed RPM = minrpm + advance (maxrpm - minrpm)")
+    return Control(name=RPM_REDUCTION, unit="-", min=0.0, max=1.0, role="none",
+                   description="1 - JSBSim fcs/advance-cmd-norm of every constant-speed "
+                               "propeller: governed RPM = maxrpm - c (maxrpm - minrpm)")
 
 
 def mixture_function(root: Node) -> Node | None:
