@@ -1,11 +1,13 @@
-"""Piston engines driving propellers of an imported JSBSim aircraft (``FGPiston``,
-``FGPropeller``), with the propeller speed as a state.
+"""Piston engines and turboprops driving propellers of an imported JSBSim aircraft
+(``FGPiston``, ``FGTurboProp``, ``FGPropeller``), with the propeller speed as a state.
 
-Each ``<engine>`` whose file is a ``<piston_engine>`` with a ``<propeller>`` thruster
-is one :class:`PropellerEngine`. Its state is the propeller's rotational speed
-``Omega`` over its rated speed ``Omega_r`` (the engine's ``maxrpm`` through the gear;
-``propeller_speed_<i>`` [-], of order 1 like the other states, so that eigenvectors
-compare it with the motion), driven as in ``FGPropeller::Calculate``::
+Each ``<engine>`` whose file is a ``<piston_engine>`` (or ``<turboprop_engine>``,
+:class:`TurbopropEngine`) with a ``<propeller>`` thruster is one
+:class:`PropellerEngine`. Its state is the propeller's rotational speed ``Omega`` over
+its rated speed ``Omega_r`` (the engine's ``maxrpm``, a turboprop's last power-table
+RPM, through the gear; ``propeller_speed_<i>`` [-], of order 1 like the other states,
+so that eigenvectors compare it with the motion), driven as in
+``FGPropeller::Calculate``::
 
     dOmega/dt = (P_engine - P_propeller) / (I_xx Omega)
 
