@@ -4,6 +4,7 @@ that open no sockets and write no files: see test_jsbsim_import)."""
 
 from __future__ import annotations
 
+import inspect
 import math
 import re
 from pathlib import Path
@@ -25,6 +26,9 @@ from symfd.trim import trim
 jsbsim = pytest.importorskip("jsbsim")
 
 _AIR = ("atmosphere/P-psf", "atmosphere/T-R", "propulsion/pt-lbs_sqft")
+_SURFACES = {"fcs": False} if "fcs" in inspect.signature(import_jsbsim).parameters else {}
+"""Import the surface positions as the controls, also where the importer takes the
+flight-control chain by default."""
 
 
 def _pair(name, tmp_path_factory):
@@ -35,7 +39,7 @@ def _pair(name, tmp_path_factory):
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
-    return fdm, import_jsbsim(xml)
+    return fdm, import_jsbsim(xml, **_SURFACES)
 
 
 @pytest.fixture(scope="module", params=["c172x", "c172r"])
@@ -435,17 +439,18 @@ def test_aerodynamics_reading_the_propeller_equal_jsbsim(c172p_pair, h_ft, speed
 
 
 @pytest.mark.parametrize("name", ["pa28", "f16"])
-def test_toml_round_trip_of_engines_is_exact(tmp_path, name, capsys):
-    """`symfd import-jsbsim NAME --out FILE.toml` keeps a constant-speed propeller (pa28)
-    and an afterburner (f16): the written file loads into the same engine states, and the
+def test_toml_round_trip_of_engines_is_exact(tmp_path, name):
+    """The aircraft file written by `symfd import-jsbsim NAME --out FILE.toml`
+    (:func:`~symfd.jsbsim.tomlfile.aircraft_toml`) keeps a constant-speed propeller (pa28)
+    and an afterburner (f16): it loads into the same engine states, and the
     same thrust, moments and engine-state rates at a manoeuvring state, to the last bit."""
     from symfd.aircraft import load_aircraft
-    from symfd.cli import main
+    from symfd.jsbsim.tomlfile import aircraft_toml
 
     out = tmp_path / f"{name}.toml"
-    assert main(["import-jsbsim", f"jsbsim:{name}", "--out", str(out)]) == 0
-    capsys.readouterr()
-    direct, written = load_aircraft(f"jsbsim:{name}"), load_aircraft(out)
+    imported = import_jsbsim(f"jsbsim:{name}", **_SURFACES)
+    out.write_text(aircraft_toml(imported.aircraft, imported.assumptions, imported.source))
+    direct, written = imported.aircraft, load_aircraft(out)
     assert written.control_names == direct.control_names
     assert [v.name for v in written.extra_states] == [v.name for v in direct.extra_states]
     states = {v.name: 0.8 if v.unit == "-" else 0.3 for v in direct.extra_states}
@@ -593,9 +598,7 @@ def test_constant_speed_trim_is_a_governor_steady_state(name, maneuver):
     the propeller governed at maxrpm (propeller_rpm_reduction 0): JSBSim's governor law
     is steady either at RPM = maxrpm with the blade inside [minpitch, maxpitch], or with
     the blade at a limit and the RPM on that limit's side (fine: below, coarse: above)."""
-    from symfd.aircraft import load_aircraft
-
-    aircraft = load_aircraft(f"jsbsim:{name}")
+    aircraft = import_jsbsim(f"jsbsim:{name}", **_SURFACES).aircraft
     model = build_model(aircraft)
     result = trim(model, altitude=1000.0, airspeed=aircraft.reference_condition["airspeed"],
                   **maneuver)
