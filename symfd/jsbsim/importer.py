@@ -29,10 +29,13 @@ What is imported, and how (every approximation is an entry of
   from the model, except that a control deploying one way only (lower limit >= 0:
   flaps, speedbrakes, spoilers) has role ``none`` and is held in trim; the chain itself
   is not imported (for designing one's own control laws);
-- **propulsion**: turbines without afterburner and with ``direct`` thrusters at
-  steady state, one throttle control (:mod:`symfd.jsbsim.propulsion`); any other
-  engine (piston and propeller, rocket, augmented turbine) leaves the aircraft
-  without thrust, recorded;
+- **propulsion**: turbines with ``direct`` thrusters at steady state, afterburners
+  included (:mod:`symfd.jsbsim.propulsion`), or piston engines or turboprops driving
+  fixed-pitch or constant-speed propellers with the propeller speed (and blade angle)
+  as states (:mod:`symfd.jsbsim.piston`; the aerodynamics may read the propellers'
+  thrust coefficient and induced velocity), on one throttle control; any other engine
+  (turbine driving a propeller, supercharged piston, rocket, electric) or a mix leaves
+  the aircraft without thrust, recorded;
 - ``aero/stall-hyst-norm`` (stall hysteresis, a discrete memory) and
   ``gear/gear-pos-norm`` become settings, default 0 (unstalled branch, gear up).
 
@@ -58,6 +61,7 @@ from symfd.aircraft import Aircraft, Control, Geometry, Setting
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
+from symfd.jsbsim.engine_inputs import connect, wiring_assumption
 from symfd.jsbsim.fcs import (
     COMMANDS,
     FlightControl,
@@ -68,7 +72,23 @@ from symfd.jsbsim.fcs import (
     flight_control_channels,
 )
 from symfd.jsbsim.functions import UnsupportedConstructError, properties_read
-from symfd.jsbsim.propulsion import THROTTLE, Turbine, TurbinePropulsion, thruster_direction
+from symfd.jsbsim.piston import (
+    GOVERNOR_ASSUMPTION,
+    PISTON_ASSUMPTION,
+    TURBOPROP_ASSUMPTION,
+    PistonPropulsion,
+    TurbopropEngine,
+    build_piston_propulsion,
+    governor_control,
+    mixture_function,
+)
+from symfd.jsbsim.propulsion import (
+    THROTTLE,
+    Augmentation,
+    Turbine,
+    TurbinePropulsion,
+    thruster_direction,
+)
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
 
 __all__ = ["PREFIX", "JSBSimImport", "import_jsbsim", "jsbsim_path", "shipped_aircraft"]
@@ -405,8 +425,9 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
     thruster = engine.find("thruster")
     if spec.tag != "turbine_engine":
         return f"engine {name} ({engine.where}) is a <{spec.tag}>"
-    if spec.find("augmented") is not None and spec.find("augmented").number() != 0:
-        return f"engine {name} ({engine.where}) is augmented (afterburner)"
+    augmentation = _augmentation(spec)
+    if isinstance(augmentation, str):
+        return f"engine {name} ({engine.where}) {augmentation}"
     if thruster is None or thruster.attrib.get("file") != "direct":
         kind = thruster.attrib.get("file") if thruster is not None else "none"
         return f"engine {name} ({engine.where}) has the thruster {kind!r}, not 'direct'"
@@ -424,16 +445,69 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
                    idle=tables["IdleThrust"], military=tables["MilThrust"],
                    position=tuple(_to_body(_location(thruster.find("location"), thruster.where)
                                            - rp)),
-                   direction=thruster_direction(angles["pitch"], angles["yaw"]))
+                   direction=thruster_direction(angles["pitch"], angles["yaw"]),
+                   augmentation=augmentation)
+
+
+def _augmentation(spec: Node) -> Augmentation | str | None:
+    """The afterburner of a ``<turbine_engine>``, None without one, or why it is refused."""
+    if spec.find("augmented") is None or spec.find("augmented").number() == 0:
+        return None
+    method = int(spec.find("augmethod").number()) if spec.find("augmethod") is not None else 0
+    tables = {f.attrib.get("name"): f for f in spec.findall("function")}
+    if method not in (0, 1, 2) or "AugThrust" not in tables:
+        return f"has an afterburner (augmethod {method}) without an AugThrust function"
+    values = {k: spec.find(k).number() if spec.find(k) is not None else d
+              for k, d in (("maxthrust", 10000.0), ("idlen2", 60.0), ("maxn2", 100.0))}
+    return Augmentation(method=method, max_thrust=values["maxthrust"],
+                        lookup=tables["AugThrust"], idle_n2=values["idlen2"],
+                        max_n2=values["maxn2"])
+
+
+def _pistons(root: Node, engines: list[Node], folders: list[Path], rp: np.ndarray
+             ) -> PistonPropulsion | str | None:
+    """Piston (or turboprop) propulsion if every engine is one with a propeller, why not
+    if one of them is unsupported, None if they are not all such engines."""
+    found, positions = [], []
+    for engine in engines:
+        spec = parse_xml(resolve_include(engine.attrib.get("file", ""), folders, ".xml",
+                                         engine.where))
+        thruster = engine.find("thruster")
+        if spec.tag not in ("piston_engine", "turboprop_engine") or thruster is None:
+            return None
+        prop = parse_xml(resolve_include(thruster.attrib.get("file", ""), folders, ".xml",
+                                         thruster.where))
+        if prop.tag != "propeller":
+            return f"engine {spec.attrib.get('file')} ({engine.where}) drives a <{prop.tag}>"
+        found.append((spec, prop, thruster))
+        positions.append(tuple(_to_body(_location(thruster.find("location"), thruster.where)
+                                        - rp)))
+    try:
+        return build_piston_propulsion(found, positions, THROTTLE,
+                                       mixture_function(root)) if found else None
+    except UnsupportedConstructError as exc:
+        return f"{exc.construct} ({exc.where})"
 
 
 def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geometry,
-                assumptions: list[str]) -> TurbinePropulsion | None:
-    """Turbine propulsion if every engine is a supported turbine, else None (recorded)."""
+                assumptions: list[str]) -> TurbinePropulsion | PistonPropulsion | None:
+    """Turbine or piston propulsion if every engine is supported, else None (recorded)."""
     section = root.find("propulsion")
     engines = section.findall("engine") if section is not None else []
+    pistons = _pistons(root, engines, folders, rp)
+    if isinstance(pistons, PistonPropulsion):
+        mixture = ("1" if pistons.mixture is None else
+                   f"from the automatic mixture control ({pistons.mixture.where})")
+        assumptions.append(PISTON_ASSUMPTION.format(n=len(pistons.engines), throttle=THROTTLE,
+                                                    mixture=mixture))
+        if any(isinstance(e.engine, TurbopropEngine) for e in pistons.engines):
+            assumptions.append(TURBOPROP_ASSUMPTION)
+        if pistons.governed:
+            assumptions.append(GOVERNOR_ASSUMPTION)
+        return pistons
     turbines = [_turbine(e, folders, rp) for e in engines]
-    problems = [t for t in turbines if isinstance(t, str)]
+    problems = [pistons] if isinstance(pistons, str) else [t for t in turbines
+                                                            if isinstance(t, str)]
     if not engines or problems:
         assumptions.append("propulsion not imported: no thrust ("
                            + ("; ".join(problems) if problems else "no engines") + ")")
@@ -441,7 +515,20 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
     assumptions.append(f"{len(turbines)} turbine(s) at steady state (FGTurbine::Trim, no "
                        f"spool lag) on one control {THROTTLE!r} = every fcs/throttle-pos-norm; "
                        "density altitude = geometric altitude (standard day)")
+    methods = sorted({t.augmentation.method for t in turbines if t.augmentation is not None})
+    assumptions.extend(_AFTERBURNER[m] for m in methods)
     return TurbinePropulsion(tuple(turbines), geometry.b / FT, geometry.cbar / FT)
+
+
+_AFTERBURNER = {
+    0: "afterburner (augmethod 0, lit by the property propulsion/engine[i]/augmentation) "
+       "held off: dry thrust only",
+    1: "afterburner (augmethod 1) lit above throttle 0.99 as in FGTurbine::Trim: the thrust "
+       "jumps there from military to AugThrust (no thrust in between)",
+    2: "afterburner (augmethod 2): throttle 1 + c, c in [0, 1], blends military thrust "
+       "towards AugThrust by c (FGTurbine::Trim); the throttle control ranges to 2",
+}
+"""The recorded assumption of each afterburner method."""
 
 
 def _referenced(aero: Node, definitions: Mapping[str, Node]) -> list[tuple[str, Node]]:
@@ -473,19 +560,22 @@ def _reference_condition(mass: float, geometry: Geometry) -> dict[str, float]:
     return {"altitude": REFERENCE_ALTITUDE, "airspeed": speed}
 
 
-def _symbolic_input(controls: list[Control], settings: list[Setting]) -> AeroInput:
+def _symbolic_input(controls: list[Control], settings: list[Setting],
+                    states: tuple[str, ...] = ()) -> AeroInput:
     sym = ca.SX.sym
     return AeroInput(airspeed=sym("V"), alpha=sym("alpha"), beta=sym("beta"), p=sym("p"),
                      q=sym("q"), r=sym("r"), mach=sym("mach"), density=sym("rho"),
                      speed_of_sound=sym("a"), qbar=sym("qbar"), altitude=sym("h"),
                      controls={c.name: sym(c.name) for c in controls},
-                     settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3))
+                     settings={s.name: sym(s.name) for s in settings}, cg=sym("cg", 3),
+                     states={n: sym(n) for n in states})
 
 
-def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting]) -> None:
+def _dry_run(model: JSBSimAero, controls: list[Control], settings: list[Setting],
+             states: tuple[str, ...] = ()) -> None:
     """Evaluate the model once on symbols, so that an unsupported construct is reported by
     name here (and not inside the role inference of the aircraft)."""
-    model.evaluate(_symbolic_input(controls, settings))
+    model.evaluate(_symbolic_input(controls, settings, states))
 
 
 def _command_control(prop: str, assumptions: list[str]) -> Control:
@@ -505,12 +595,40 @@ def _command_control(prop: str, assumptions: list[str]) -> Control:
                                                    else ""))
 
 
+def _engine_controls(propulsion: Any) -> list[Control]:
+    """The controls of the engine inputs the flight-control chain does not write: the
+    :data:`THROTTLE` of every engine (to 2 with an afterburner blended by throttle), the
+    governor control of constant-speed propellers."""
+    if propulsion is None:
+        return []
+    written = (propulsion.inputs.wiring if propulsion.inputs is not None
+               else [{} for _ in propulsion.engines])
+    out = []
+    if any("throttle" not in w for w in written):
+        out.append(Control(name=THROTTLE, unit="-", min=0.0, max=getattr(
+            propulsion, "throttle_max", 1.0), role="thrust",
+            description="JSBSim fcs/throttle-pos-norm of every engine"))
+    if any(getattr(e, "pitch_state", None) is not None and "advance" not in w
+           for e, w in zip(propulsion.engines, written, strict=True)):
+        out.append(governor_control())
+    return out
+
+
+def _engine_reads(propulsion: Any, inp: AeroInput, record: Trace) -> None:
+    """Evaluate the chain-written engine inputs at ``inp``, recording what they read."""
+    if propulsion is not None and propulsion.inputs is not None:
+        air = (propulsion.air(inp) if isinstance(propulsion, PistonPropulsion)
+               else propulsion.properties(inp))
+        propulsion.inputs(inp, air, record)
+
+
 def _chain_inputs(chain: FlightControl, referenced: list[str], settings: list[Setting],
-                  setting_props: dict[str, str], build: Any, assumptions: list[str]
+                  setting_props: dict[str, str], build: Any, assumptions: list[str],
+                  propulsion: Any = None
                   ) -> tuple[list[Control], dict[str, tuple[str, float, bool]]]:
-    """The commands the aerodynamics depend on through the chain, as controls (and the
-    configuration commands as settings, added to ``settings``); the chain's approximations
-    are appended to ``assumptions``."""
+    """The commands the aerodynamics and the engines depend on through the chain, as
+    controls (and the configuration commands as settings, added to ``settings``); the
+    chain's approximations are appended to ``assumptions``."""
     commands = command_properties(chain, referenced)
     for prop in commands:
         if command_name(prop) in ("gear_cmd_norm",):
@@ -520,7 +638,11 @@ def _chain_inputs(chain: FlightControl, referenced: list[str], settings: list[Se
                   if p not in setting_props}
     props = {p: (command_name(p), 1.0, False) for p in commands if p not in setting_props}
     record = Trace()
-    build(props).native(_symbolic_input(list(candidates.values()), settings), record=record)
+    model = build(props)
+    inp = _symbolic_input([*_engine_controls(propulsion), *candidates.values()], settings,
+                          tuple(v.name for v in getattr(propulsion, "state_variables", ())))
+    model.native(inp, record=record)
+    _engine_reads(propulsion, inp, record)
     used = {command_name(p) for p in (record.reads | set(referenced)) if p in props}
     controls: dict[str, Control] = {}
     for prop in commands:
@@ -587,30 +709,34 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
-    if chain is not None and propulsion is not None:
-        chain.check_throttle_positions()
 
     def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
-        return JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
-                          constants, control_props, setting_props, geometry.b / FT,
-                          geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
-                          tuple(assumptions), chain)
+        model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
+                           constants, control_props, setting_props, geometry.b / FT,
+                           geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
+                           tuple(assumptions), chain, engines=propulsion
+                           if isinstance(propulsion, PistonPropulsion) else None)
+        connect(model, propulsion)
+        return model
 
     if chain is None:
         fcs_props = sorted({p for p, _ in referenced if p.startswith("fcs/")})
         controls, control_props = _controls(root, fcs_props, assumptions)
     else:
         controls, control_props = _chain_inputs(chain, [p for p, _ in referenced], settings,
-                                                setting_props, build, assumptions)
+                                                setting_props, build, assumptions, propulsion)
     reference = _reference_condition(mass, geometry)
     assumptions.append(f"reference condition (report, generated C): {REFERENCE_ALTITUDE:g} m "
                        f"and {reference['airspeed']:.6g} m/s, the speed of C_L = "
                        f"{REFERENCE_LIFT_COEFFICIENT:g} there")
     model = build(control_props)
-    if propulsion is not None and THROTTLE not in {c.name for c in controls}:
-        controls.append(Control(name=THROTTLE, unit="-", min=0.0, max=1.0, role="thrust",
-                                description="JSBSim fcs/throttle-pos-norm of every engine"))
-    _dry_run(model, controls, settings)
+    controls.extend(c for c in _engine_controls(propulsion)
+                    if c.name not in {c.name for c in controls})
+    wiring = wiring_assumption(connect(model, propulsion))
+    if wiring is not None:
+        assumptions.append(wiring)
+    _dry_run(model, controls, settings, tuple(v.name for v in getattr(
+        propulsion, "state_variables", ())))
     name = root.attrib.get("name", path.stem)
     aircraft = Aircraft(name=name, mass=mass, inertia=inertia, geometry=geometry,
                         controls=controls, settings=settings, aero=model, propulsion=propulsion,

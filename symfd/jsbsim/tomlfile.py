@@ -2,13 +2,16 @@
 
 ``symfd import-jsbsim NAME --out FILE.toml`` writes the aircraft with
 ``[aero] kind = "jsbsim"`` and, for turbine aircraft, ``[propulsion] kind =
-"jsbsim_turbines"``. The JSBSim function trees are kept as data, each element an
-array ``[tag, {attributes}, "text", children...]`` (the attribute table and the
-text only when present), e.g. ``["product", ["property", "aero/qbar-area"],
-["value", "0.25"]]``, so the file can be read, edited and versioned and still means
-exactly what the XML meant; ``[aero] fcs``, when the flight-control chain was imported,
-holds its channels in execution order the same way. The recorded assumptions are in
-``[aero] assumptions`` and in the file's header comment.
+"jsbsim_turbines"`` (afterburners as ``augmentation`` tables), for piston-propeller
+and turboprop aircraft ``[propulsion] kind = "jsbsim_pistons"`` (each engine's
+``<piston_engine>`` or ``<turboprop_engine>``, ``<propeller>`` and ``<thruster>``
+elements as data). The JSBSim function trees are kept as data, each element an array
+``[tag, {attributes}, "text", children...]`` (the attribute table and the text only
+when present), e.g. ``["product", ["property", "aero/qbar-area"], ["value", "0.25"]]``,
+so the file can be read, edited and versioned and still means exactly what the XML
+meant; ``[aero] fcs``, when the flight-control chain was imported, holds its channels
+in execution order the same way. The recorded assumptions are in ``[aero] assumptions``
+and in the file's header comment.
 """
 
 from __future__ import annotations
@@ -23,11 +26,14 @@ import numpy as np
 
 from symfd.aircraft import Aircraft
 from symfd.jsbsim.aero import AxisFunctions, JSBSimAero
+from symfd.jsbsim.engine_inputs import connect
 from symfd.jsbsim.fcs import FlightControl
-from symfd.jsbsim.propulsion import Turbine, TurbinePropulsion
+from symfd.jsbsim.piston import PistonPropulsion, build_piston_propulsion
+from symfd.jsbsim.propulsion import Augmentation, Turbine, TurbinePropulsion
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_turbines", "tree_data"]
+__all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_pistons", "read_jsbsim_turbines",
+           "tree_data"]
 
 Fail = Any
 """``fail(field, message)``: raises a one-line AircraftError naming the field."""
@@ -114,6 +120,19 @@ def _aero(model: JSBSimAero, assumptions: Sequence[str]) -> dict[str, Any]:
     }
 
 
+def _pistons(propulsion: PistonPropulsion) -> list[str]:
+    head: dict[str, Any] = {"kind": "jsbsim_pistons", "throttle": propulsion.throttle}
+    if propulsion.mixture is not None:
+        head["mixture"] = tree_data(propulsion.mixture)
+    parts = [_table("propulsion", head)]
+    for e, (spec, prop, thruster) in zip(propulsion.engines, propulsion.sources, strict=True):
+        parts.append(_table("propulsion.engines", {
+            "engine": tree_data(spec), "propeller": tree_data(prop),
+            "thruster": tree_data(thruster), "position": [_q(x, "m") for x in e.position]},
+            True))
+    return parts
+
+
 def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) -> str:
     """The text of the symfd aircraft file of an imported JSBSim aircraft."""
     model = aircraft.aero
@@ -144,7 +163,14 @@ def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) 
                 "name": e.name, "mil_thrust_lbf": e.mil_thrust, "bleed": e.bleed,
                 "position": [_q(x, "m") for x in e.position],
                 "direction": [float(d) for d in e.direction],
-                "idle": tree_data(e.idle), "military": tree_data(e.military)}, True))
+                "idle": tree_data(e.idle), "military": tree_data(e.military),
+                **({} if e.augmentation is None else {"augmentation": {
+                    "method": e.augmentation.method,
+                    "max_thrust_lbf": e.augmentation.max_thrust,
+                    "idle_n2": e.augmentation.idle_n2, "max_n2": e.augmentation.max_n2,
+                    "lookup": tree_data(e.augmentation.lookup)}})}, True))
+    if isinstance(aircraft.propulsion, PistonPropulsion):
+        parts.extend(_pistons(aircraft.propulsion))
     parts.append(_table("aero", _aero(model, assumptions)))
     for axis in (*model.forces, *model.moments):
         parts.append(_table("aero.axes", {"name": axis.name,
@@ -177,8 +203,10 @@ def _lengths(values: Any, field: str, fail: Fail) -> tuple[float, float, float]:
 
 
 def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Sequence[str],
-                     source: str) -> JSBSimAero:
-    """The ``[aero] kind = "jsbsim"`` table of an aircraft file (see :func:`aircraft_toml`)."""
+                     source: str, propulsion: Any = None) -> JSBSimAero:
+    """The ``[aero] kind = "jsbsim"`` table of an aircraft file (see :func:`aircraft_toml`);
+    the functions read the engine properties of ``propulsion`` if it is a
+    :class:`~symfd.jsbsim.piston.PistonPropulsion`."""
     from symfd.jsbsim.aero import FT
 
     keys = ("kind", "force_axes", "moment_axes", "cg", "constants", "control_properties",
@@ -219,8 +247,22 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
         {k: str(v) for k, v in t["setting_properties"].items()}, geometry.b / FT,
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
         tuple(str(a) for a in t.get("assumptions", ())), None if "fcs" not in t else FlightControl(
-            data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"])))
+            data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"])),
+        engines=propulsion if isinstance(propulsion, PistonPropulsion) else None)
+    if isinstance(propulsion, PistonPropulsion | TurbinePropulsion):
+        connect(model, propulsion)
     return model
+
+
+def _augmentation(t: Any, field: str, fail: Fail, source: str) -> Augmentation | None:
+    if t is None:
+        return None
+    _keys(t, field, fail, ("method", "max_thrust_lbf", "idle_n2", "max_n2", "lookup"))
+    if t["method"] not in (0, 1, 2):
+        fail(f"{field}.method", f"expected 0, 1 or 2, got {t['method']!r}")
+    return Augmentation(int(t["method"]), float(t["max_thrust_lbf"]),
+                        data_tree(t["lookup"], f"{field}.lookup", fail, source),
+                        float(t["idle_n2"]), float(t["max_n2"]))
 
 
 def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source: str
@@ -233,12 +275,33 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
     for i, e in enumerate(t["engines"]):
         field = f"propulsion.engines[{i}]"
         _keys(e, field, fail, ("name", "mil_thrust_lbf", "bleed", "position", "direction",
-                               "idle", "military"))
+                               "idle", "military"), ("augmentation",))
         direction = tuple(float(d) for d in e["direction"])
         engines.append(Turbine(str(e["name"]), float(e["mil_thrust_lbf"]), float(e["bleed"]),
                                data_tree(e["idle"], f"{field}.idle", fail, source),
                                data_tree(e["military"], f"{field}.military", fail, source),
-                               _lengths(e["position"], f"{field}.position", fail), direction))
+                               _lengths(e["position"], f"{field}.position", fail), direction,
+                               _augmentation(e.get("augmentation"), f"{field}.augmentation",
+                                             fail, source)))
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
     return TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
+
+
+def read_jsbsim_pistons(t: Mapping[str, Any], fail: Fail, source: str) -> PistonPropulsion:
+    """The ``[propulsion] kind = "jsbsim_pistons"`` table of an aircraft file: each engine's
+    ``<piston_engine>`` (or ``<turboprop_engine>``), ``<propeller>`` and ``<thruster>``
+    elements as data."""
+    _keys(t, "propulsion", fail, ("kind", "throttle", "engines"), ("mixture",))
+    if t["throttle"] != "throttle":
+        fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
+    nodes, positions = [], []
+    for i, e in enumerate(t["engines"]):
+        field = f"propulsion.engines[{i}]"
+        _keys(e, field, fail, ("engine", "propeller", "thruster", "position"))
+        nodes.append(tuple(data_tree(e[k], f"{field}.{k}", fail, source)
+                           for k in ("engine", "propeller", "thruster")))
+        positions.append(_lengths(e["position"], f"{field}.position", fail))
+    mixture = (data_tree(t["mixture"], "propulsion.mixture", fail, source)
+               if "mixture" in t else None)
+    return build_piston_propulsion(nodes, positions, "throttle", mixture)
