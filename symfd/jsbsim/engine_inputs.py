@@ -24,7 +24,8 @@ from symfd.aircraft.aero import AeroInput
 from symfd.backend import Scalar
 from symfd.jsbsim.fcs import FlightControl, Trace
 
-__all__ = ["ENGINE_INPUTS", "EngineInputs", "connect", "engine_wiring", "wiring_assumption"]
+__all__ = ["ENGINE_INPUTS", "EngineInputs", "connect", "engine_wiring", "held_mixture_commands",
+           "wiring_assumption"]
 
 ENGINE_INPUTS: dict[str, tuple[str, str]] = {
     "throttle": ("fcs/throttle-pos-norm", "fcs/throttle-cmd-norm"),
@@ -57,6 +58,14 @@ def engine_wiring(chain: FlightControl, engines: int) -> tuple[dict[str, str], .
         found = {k: _written(chain, bases, i) for k, bases in ENGINE_INPUTS.items()}
         out.append({k: v for k, v in found.items() if v is not None})
     return tuple(out)
+
+
+def held_mixture_commands(chain: FlightControl) -> dict[str, float]:
+    """The mixture commands (``fcs/mixture-cmd-norm[i]``) the chain reads and nothing
+    writes -> 1, the importer's mixture rule (the pilot's lever full rich), as constants."""
+    base = ENGINE_INPUTS["mixture"][1]
+    return {p: 1.0 for p in sorted(chain.properties_read())
+            if p.split("[")[0] == base and p not in chain.writers}
 
 
 def wiring_assumption(wiring: tuple[dict[str, str], ...]) -> str | None:

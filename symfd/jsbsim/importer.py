@@ -61,7 +61,7 @@ from symfd.aircraft import Aircraft, Control, Geometry, Setting
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
-from symfd.jsbsim.engine_inputs import connect, wiring_assumption
+from symfd.jsbsim.engine_inputs import connect, held_mixture_commands, wiring_assumption
 from symfd.jsbsim.fcs import (
     COMMANDS,
     FlightControl,
@@ -694,6 +694,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
         chain = FlightControl(channels)
         definitions = {**functions, **definitions}
         declared = chain_constants(chain, {**chain_declared, **declared})
+        held = held_mixture_commands(chain)
+        declared.update(held)
+        assumptions.extend(f"{p} (pilot's mixture command, written by no component) = 1, "
+                           "full rich" for p in held)
     constants = {**declared, **metric_props}
     referenced = _referenced(aero, definitions)
     assumptions.extend(f"{p} = {declared[p]!r}, its declared value, held constant"

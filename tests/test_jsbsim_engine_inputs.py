@@ -1,0 +1,129 @@
+"""Engines of imported JSBSim aircraft read what the flight-control chain writes
+(symfd.jsbsim.engine_inputs), checked against JSBSim itself with its own chain (run on
+stripped temporary copies that open no sockets and write no files: see
+tests/jsbsim_support.py)."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from jsbsim_support import _jsbsim_level_trim, _sandbox, _symfd_input
+
+from symfd.jsbsim import import_jsbsim
+from symfd.jsbsim.aero import FT, LBF
+
+jsbsim = pytest.importorskip("jsbsim")
+
+_AIR = ("atmosphere/P-psf", "atmosphere/T-R", "propulsion/pt-lbs_sqft")
+
+_F16_HELD = ("fcs/lef-pos-rad", "fcs/flaperon-mix-rad", "fcs/aileron-pos-rad")
+"""Properties the f16's aerodynamics read from the channels removed from its test copy,
+declared 0 there (for JSBSim and symfd alike)."""
+
+
+def _fdm(tmp, name):
+    fdm = jsbsim.FGFDMExec(str(tmp), None)
+    fdm.set_debug_level(0)
+    assert fdm.load_model(name)
+    return fdm
+
+
+@pytest.fixture(scope="module")
+def f16_throttle_chain(tmp_path_factory):
+    """(JSBSim, symfd import with the chain) of an f16 copy whose flight control keeps
+    only its Throttle channel (``fcs/throttle-cmd-norm`` x 2 -> ``fcs/throttle-pos-norm``,
+    the afterburner range 1 to 2): its pitch law reads the load factor, which symfd does
+    not import."""
+    tmp = tmp_path_factory.mktemp("f16chain")
+    xml = _sandbox("f16", tmp)
+    text = re.sub(r'<channel name="(?!Throttle")[^"]*">.*?</channel>', "", xml.read_text(),
+                  flags=re.S)
+    held = "".join(f'<property value="0">{p}</property>' for p in _F16_HELD)
+    assert '<flight_control name="F-16 FC">' in text
+    xml.write_text(text.replace('<flight_control name="F-16 FC">',
+                                '<flight_control name="F-16 FC">' + held))
+    return _fdm(tmp, "f16"), import_jsbsim(xml)
+
+
+@pytest.mark.parametrize("h_ft, mach", [(10000.0, 1.2), (30000.0, 0.8)])
+def test_f16_engine_reads_the_doubled_throttle_command(f16_throttle_chain, h_ft, mach):
+    """With the chain imported the control is JSBSim's throttle command (0 to 1) and the
+    engine reads the position the chain writes, twice the command: at commands through
+    military (0.5) into the afterburner (up to 1) the engine's thrust and the propulsive
+    force and moment equal JSBSim's FGTurbine::Trim values (propulsion/set-running) to
+    1e-9."""
+    fdm, imported = f16_throttle_chain
+    aircraft = imported.aircraft
+    assert [(c.name, c.min, c.max) for c in aircraft.controls] == [("throttle", 0.0, 1.0)]
+    assert aircraft.propulsion.inputs.wiring == ({"throttle": "fcs/throttle-pos-norm"},)
+    g = fdm.get_property_value
+    for command in (0.2, 0.49, 0.5, 0.65, 0.875, 1.0):
+        fdm["ic/h-sl-ft"] = h_ft
+        fdm["ic/mach"] = mach
+        fdm["ic/alpha-deg"] = 2.0
+        fdm["fcs/throttle-cmd-norm[0]"] = command
+        fdm["propulsion/set-running"] = -1
+        fdm.run_ic()
+        assert g("fcs/throttle-pos-norm") == pytest.approx(2 * command, rel=1e-15)
+        inp, _ = _symfd_input(fdm, aircraft)
+        inp = type(inp)(**{**inp.__dict__, "controls": {"throttle": command}})
+        over = {"atmosphere/density-altitude": g("atmosphere/density-altitude")}
+        thrust = aircraft.propulsion.thrusts_lbf(inp, over)[0]
+        assert float(thrust) == pytest.approx(g("propulsion/engine[0]/thrust-lbs"), rel=1e-9)
+        force, moment = aircraft.propulsion.thrust(inp, over)
+        ref_f = np.array([g(f"forces/fb{a}-prop-lbs") for a in "xyz"]) * LBF
+        ref_m = np.array([g(f"moments/{a}-prop-lbsft") for a in "lmn"]) * LBF * FT
+        np.testing.assert_allclose(np.ravel(force), ref_f, rtol=1e-9,
+                                   atol=1e-9 * abs(ref_f).max())
+        np.testing.assert_allclose(np.ravel(moment), ref_m, rtol=1e-9,
+                                   atol=1e-9 * abs(ref_f).max() * FT)  # 1e-9 of F x 1 ft
+
+
+@pytest.fixture(scope="module")
+def c172x_chain(tmp_path_factory):
+    """(JSBSim, symfd import with the chain) of the c172x, whose automatic mixture
+    control (a <system>) writes fcs/mixture-cmd-norm from the ambient pressure."""
+    tmp = tmp_path_factory.mktemp("c172xchain")
+    xml = _sandbox("c172x", tmp)
+    return tmp, _fdm(tmp, "c172x"), import_jsbsim(xml)
+
+
+@pytest.mark.parametrize("h_ft, mach", [(4000.0, 0.16), (9000.0, 0.15)])
+def test_c172x_engine_reads_the_chain_mixture(c172x_chain, tmp_path, h_ft, mach):
+    """After JSBSim's full trim (its FCS runs between the engine's steady-state marches)
+    the engine burns the mixture the chain writes, P/2117 psf, not the 1.3 p/p_sl of
+    propulsion/set-running; symfd's engine reads the same value through the imported
+    chain, and at JSBSim's state (commands, propeller RPM, air data) its engine power,
+    thrust and the propulsive force and moment equal JSBSim's to 1e-9."""
+    _, fdm, imported = c172x_chain
+    aircraft = imported.aircraft
+    assert aircraft.propulsion.inputs.wiring == ({"mixture": "fcs/mixture-cmd-norm"},)
+    _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
+    g = fdm.get_property_value
+    mixture = g("fcs/mixture-pos-norm[0]")
+    assert mixture == pytest.approx(g("atmosphere/P-psf") / 2117.0, rel=1e-12)
+    assert abs(mixture - 1.3 * g("atmosphere/delta")) > 0.1
+    inp, _ = _symfd_input(fdm, aircraft)
+    engine = aircraft.propulsion.engines[0]
+    speed = g("propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60
+    inertial = {k: g(f"velocities/{k}i-rad_sec") for k in "pqr"}
+    inp = type(inp)(**{**inp.__dict__, **inertial,
+                       "controls": {**inp.controls, "throttle": g("fcs/throttle-cmd-norm[0]")},
+                       "states": {engine.state.name: speed / engine.rated_speed}})
+    over = {k: g(k) for k in _AIR}
+    (throttle, air, _), = aircraft.propulsion.engine_inputs(inp, over)
+    assert float(air["fcs/mixture-pos-norm"]) == pytest.approx(mixture, rel=1e-12)
+    values = aircraft.propulsion.engine_values(inp, over)[0]
+    assert float(values["power"]) / 550 == pytest.approx(g("propulsion/engine[0]/power-hp"),
+                                                         rel=1e-9)
+    assert float(values["thrust"]) == pytest.approx(g("propulsion/engine[0]/thrust-lbs"),
+                                                    rel=1e-9)
+    force, moment = aircraft.propulsion.thrust(inp, over)
+    ref_f = np.array([g(f"forces/fb{a}-prop-lbs") for a in "xyz"]) * LBF
+    ref_m = np.array([g(f"moments/{a}-prop-lbsft") for a in "lmn"]) * LBF * FT
+    np.testing.assert_allclose(np.ravel(force), ref_f, rtol=1e-9, atol=1e-9 * abs(ref_f).max())
+    np.testing.assert_allclose(np.ravel(moment), ref_m, rtol=1e-9,
+                               atol=1e-9 * abs(ref_m).max())
