@@ -61,7 +61,12 @@ from symfd.aircraft import Aircraft, Control, Geometry, Setting
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
-from symfd.jsbsim.engine_inputs import connect, held_mixture_commands, wiring_assumption
+from symfd.jsbsim.engine_inputs import (
+    connect,
+    engine_wiring,
+    held_mixture_commands,
+    wiring_assumption,
+)
 from symfd.jsbsim.fcs import (
     COMMANDS,
     FlightControl,
@@ -713,6 +718,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    wiring = (wiring_assumption(engine_wiring(chain, len(propulsion.engines)))
+              if chain is not None and propulsion is not None else None)
+    if wiring is not None:
+        assumptions.append(wiring)
 
     def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
         model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
@@ -736,9 +745,6 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
     model = build(control_props)
     controls.extend(c for c in _engine_controls(propulsion)
                     if c.name not in {c.name for c in controls})
-    wiring = wiring_assumption(connect(model, propulsion))
-    if wiring is not None:
-        assumptions.append(wiring)
     _dry_run(model, controls, settings, tuple(v.name for v in getattr(
         propulsion, "state_variables", ())))
     name = root.attrib.get("name", path.stem)
