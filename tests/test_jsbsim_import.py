@@ -164,8 +164,11 @@ def test_unknown_shipped_name():
 
 def _reference_trim(aircraft):
     """Trim at the reference condition (1000 m, the speed of C_L = 0.5): level with
-    thrust, else a glide."""
+    thrust (else, where the engines cannot hold level flight, e.g. the B17's unboosted
+    pistons, whose level trim JSBSim's do_trim refuses too, the steady descent at full
+    throttle), else a glide."""
     from symfd.eom import build_model
+    from symfd.errors import TrimError
     from symfd.trim import trim
 
     ref = aircraft.reference_condition
@@ -173,7 +176,12 @@ def _reference_trim(aircraft):
     assert ref["altitude"] == 1000.0 and ref["airspeed"] == pytest.approx(speed, rel=1e-5)
     model = build_model(aircraft)
     if aircraft.propulsion is not None:
-        return trim(model, altitude=1000.0, airspeed=speed)
+        try:
+            return trim(model, altitude=1000.0, airspeed=speed)
+        except TrimError:
+            full = {c.name: c.max for c in aircraft.controls if c.role == "thrust"}
+            return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
+                        free=["gamma"], fix=full)
     return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb", free=["gamma"])
 
 
