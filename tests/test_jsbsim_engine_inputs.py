@@ -48,31 +48,51 @@ def f16_throttle_chain(tmp_path_factory):
     return _fdm(tmp, "f16"), import_jsbsim(xml)
 
 
+@pytest.fixture(scope="module")
+def t38_chain(tmp_path_factory):
+    """(JSBSim, symfd import with its whole chain) of the T38: two J85 with afterburners,
+    each throttle command x 2 into its fcs/throttle-pos-norm[i]."""
+    tmp = tmp_path_factory.mktemp("t38chain")
+    xml = _sandbox("T38", tmp)
+    return _fdm(tmp, "T38"), import_jsbsim(xml)
+
+
+_POSITIONS = {"f16_throttle_chain": ("fcs/throttle-pos-norm",),
+              "t38_chain": ("fcs/throttle-pos-norm", "fcs/throttle-pos-norm[1]")}
+"""The throttle position each engine of the aircraft's chain writes."""
+
+
+@pytest.mark.parametrize("pair", sorted(_POSITIONS))
 @pytest.mark.parametrize("h_ft, mach", [(10000.0, 1.2), (30000.0, 0.8)])
-def test_f16_engine_reads_the_doubled_throttle_command(f16_throttle_chain, h_ft, mach):
-    """With the chain imported the control is JSBSim's throttle command (0 to 1) and the
+def test_engines_read_the_doubled_throttle_command(request, pair, h_ft, mach):
+    """With the chain imported the control is JSBSim's throttle command (0 to 1) and each
     engine reads the position the chain writes, twice the command: at commands through
-    military (0.5) into the afterburner (up to 1) the engine's thrust and the propulsive
+    military (0.5) into the afterburner (up to 1) each engine's thrust and the propulsive
     force and moment equal JSBSim's FGTurbine::Trim values (propulsion/set-running) to
-    1e-9."""
-    fdm, imported = f16_throttle_chain
+    1e-9 (f16: one engine; T38: two, each with its own position)."""
+    fdm, imported = request.getfixturevalue(pair)
     aircraft = imported.aircraft
-    assert [(c.name, c.min, c.max) for c in aircraft.controls] == [("throttle", 0.0, 1.0)]
-    assert aircraft.propulsion.inputs.wiring == ({"throttle": "fcs/throttle-pos-norm"},)
+    throttle = aircraft.control("throttle")
+    assert (throttle.min, throttle.max, throttle.role) == (0.0, 1.0, "thrust")
+    assert aircraft.propulsion.inputs.wiring == tuple({"throttle": p} for p in _POSITIONS[pair])
+    n = len(aircraft.propulsion.engines)
     g = fdm.get_property_value
     for command in (0.2, 0.49, 0.5, 0.65, 0.875, 1.0):
         fdm["ic/h-sl-ft"] = h_ft
         fdm["ic/mach"] = mach
         fdm["ic/alpha-deg"] = 2.0
-        fdm["fcs/throttle-cmd-norm[0]"] = command
+        for i in range(n):
+            fdm[f"fcs/throttle-cmd-norm[{i}]"] = command
         fdm["propulsion/set-running"] = -1
         fdm.run_ic()
-        assert g("fcs/throttle-pos-norm") == pytest.approx(2 * command, rel=1e-15)
+        assert all(g(f"fcs/throttle-pos-norm[{i}]") == pytest.approx(2 * command, rel=1e-15)
+                   for i in range(n))
         inp, _ = _symfd_input(fdm, aircraft)
-        inp = type(inp)(**{**inp.__dict__, "controls": {"throttle": command}})
+        inp = type(inp)(**{**inp.__dict__, "controls": {**inp.controls, "throttle": command}})
         over = {"atmosphere/density-altitude": g("atmosphere/density-altitude")}
-        thrust = aircraft.propulsion.thrusts_lbf(inp, over)[0]
-        assert float(thrust) == pytest.approx(g("propulsion/engine[0]/thrust-lbs"), rel=1e-9)
+        thrusts = aircraft.propulsion.thrusts_lbf(inp, over)
+        np.testing.assert_allclose(np.asarray(thrusts, dtype=float), [
+            g(f"propulsion/engine[{i}]/thrust-lbs") for i in range(n)], rtol=1e-9)
         force, moment = aircraft.propulsion.thrust(inp, over)
         ref_f = np.array([g(f"forces/fb{a}-prop-lbs") for a in "xyz"]) * LBF
         ref_m = np.array([g(f"moments/{a}-prop-lbsft") for a in "lmn"]) * LBF * FT
