@@ -147,3 +147,55 @@ def test_c172x_engine_reads_the_chain_mixture(c172x_chain, tmp_path, h_ft, mach)
     np.testing.assert_allclose(np.ravel(force), ref_f, rtol=1e-9, atol=1e-9 * abs(ref_f).max())
     np.testing.assert_allclose(np.ravel(moment), ref_m, rtol=1e-9,
                                atol=1e-9 * abs(ref_m).max())
+
+
+@pytest.fixture(scope="module")
+def pa28_governor_chain(tmp_path_factory):
+    """(JSBSim, symfd import with the chain) of a pa28 copy (constant-speed propeller)
+    whose flight control ends with a channel writing the propeller's governor setting,
+    fcs/advance-pos-norm = flap command + 0.5."""
+    tmp = tmp_path_factory.mktemp("pa28chain")
+    xml = _sandbox("pa28", tmp)
+    text = xml.read_text()
+    end = text.index("</flight_control>")
+    channel = ('<channel name="Governor"><summer name="fcs/advance-pos-norm">'
+               "<input>fcs/flap-cmd-norm</input><bias>0.5</bias></summer></channel>")
+    xml.write_text(text[:end] + channel + text[end:])
+    return _fdm(tmp, "pa28"), import_jsbsim(xml)
+
+
+@pytest.mark.parametrize("flap", [0.0, 0.2])
+def test_governor_reads_the_chain_advance(pa28_governor_chain, flap):
+    """The chain writes the governor setting, so the importer's governor control is gone
+    and the governor reads the chain's fcs/advance-pos-norm (JSBSim's own chain gives 0.5
+    + flap command at the same state, to round-off): symfd's level trim at the reference
+    condition (flap command held) is steady with the blade inside its range at
+    FGPropeller's governed speed minrpm + advance (maxrpm - minrpm), to 1e-9."""
+    from symfd.eom import build_model
+    from symfd.trim import trim
+
+    fdm, imported = pa28_governor_chain
+    aircraft = imported.aircraft
+    assert "propeller_rpm_reduction" not in aircraft.control_names
+    assert aircraft.propulsion.inputs.wiring == ({"advance": "fcs/advance-pos-norm"},)
+    fdm["ic/h-sl-ft"] = 3281.0
+    fdm["ic/vt-fps"] = aircraft.reference_condition["airspeed"] / FT
+    fdm["fcs/flap-cmd-norm"] = flap
+    fdm.run_ic()
+    advance = fdm.get_property_value("fcs/advance-pos-norm[0]")
+    assert advance == pytest.approx(0.5 + flap, rel=1e-15)
+    inp, _ = _symfd_input(fdm, aircraft)
+    (_, _, symfd_advance), = aircraft.propulsion.engine_inputs(inp)
+    assert float(symfd_advance) == pytest.approx(advance, rel=1e-15)
+    model = build_model(aircraft)
+    result = trim(model, altitude=1000.0, airspeed=aircraft.reference_condition["airspeed"],
+                  fix={"flap_cmd_norm": flap})
+    assert result.max_residual < 1e-8
+    engine = aircraft.propulsion.engines[0]
+    governor = engine.propeller.governor
+    states = list(model.states.names)
+    rpm = result.x[states.index(engine.state.name)] * engine.rated_speed * 60 / (2 * math.pi)
+    blade = float(engine.blade_angle(result.x[states.index(engine.pitch_state.name)]))
+    assert governor.min_pitch < blade < governor.max_pitch
+    assert rpm == pytest.approx(governor.min_rpm + advance * (governor.max_rpm
+                                                              - governor.min_rpm), rel=1e-9)
