@@ -77,7 +77,7 @@ def wiring_assumption(wiring: tuple[dict[str, str], ...]) -> str | None:
             "JSBSim: " + ", ".join(parts))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EngineInputs:
     """The chain-written engine inputs of an aircraft (module docstring).
 

@@ -33,9 +33,11 @@ What is imported, and how (every approximation is an entry of
   included (:mod:`symfd.jsbsim.propulsion`), or piston engines or turboprops driving
   fixed-pitch or constant-speed propellers with the propeller speed (and blade angle)
   as states (:mod:`symfd.jsbsim.piston`; the aerodynamics may read the propellers'
-  thrust coefficient and induced velocity), on one throttle control; any other engine
-  (turbine driving a propeller, supercharged piston, rocket, electric) or a mix leaves
-  the aircraft without thrust, recorded;
+  thrust coefficient and induced velocity), on one throttle control; with the chain,
+  the engines read the throttle, mixture and governor positions it writes
+  (:mod:`symfd.jsbsim.engine_inputs`); any other engine (turbine driving a propeller,
+  supercharged piston, rocket, electric) or a mix leaves the aircraft without thrust,
+  recorded;
 - ``aero/stall-hyst-norm`` (stall hysteresis, a discrete memory) and
   ``gear/gear-pos-norm`` become settings, default 0 (unstalled branch, gear up).
 

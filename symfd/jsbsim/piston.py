@@ -29,7 +29,9 @@ the ISFC derived as in the ``FGPiston`` constructor, ``ME`` the ``MIXTURE`` tabl
 or JSBSim's default one), ``p_ram = p + ram_air_factor (p_t - p)``, ``p_t`` the
 pitot total pressure. The mixture is 1 (JSBSim's ``propulsion/set-running``), or
 the aircraft's automatic mixture control (an ``<fcs_function>`` of the air
-data writing ``fcs/mixture-cmd-norm``); both magnetos are on; the manifold
+data writing ``fcs/mixture-cmd-norm``); with the flight-control chain imported, the
+throttle, mixture and governor setting it writes (:mod:`symfd.jsbsim.engine_inputs`);
+both magnetos are on; the manifold
 pressure has no lag (steady state); the engine is running whatever the RPM (JSBSim
 stops it below 0.8 idle RPM).
 

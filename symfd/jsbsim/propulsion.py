@@ -1,7 +1,8 @@
 """Turbine engines of an imported JSBSim aircraft at steady state (``FGTurbine::Trim``).
 
 Each ``<engine>`` whose file is a ``<turbine_engine>`` gives, with the throttle ``T``
-(one control for all engines, ``fcs/throttle-pos-norm``, ``T_d = min(T, 1)``)::
+(one control for all engines, ``fcs/throttle-pos-norm``, or the position the imported
+flight-control chain writes, :mod:`symfd.jsbsim.engine_inputs`; ``T_d = min(T, 1)``)::
 
     idle = F_mil * IdleThrust(mach, h_rho)
     thrust = (idle + (F_mil - idle) * MilThrust(mach, h_rho) * T_d^2) * (1 - bleed)
