@@ -177,6 +177,7 @@ def test_governor_reads_the_chain_advance(pa28_governor_chain, flap):
     fdm, imported = pa28_governor_chain
     aircraft = imported.aircraft
     assert "propeller_rpm_reduction" not in aircraft.control_names
+    assert not any("propeller_rpm_reduction" in a for a in imported.assumptions)
     assert aircraft.propulsion.inputs.wiring == ({"advance": "fcs/advance-pos-norm"},)
     fdm["ic/h-sl-ft"] = 3281.0
     fdm["ic/vt-fps"] = aircraft.reference_condition["airspeed"] / FT

@@ -24,8 +24,8 @@ from symfd.aircraft.aero import AeroInput
 from symfd.backend import Scalar
 from symfd.jsbsim.fcs import FlightControl, Trace
 
-__all__ = ["ENGINE_INPUTS", "EngineInputs", "connect", "engine_wiring", "held_mixture_commands",
-           "wiring_assumption"]
+__all__ = ["CHAIN_GOVERNOR_ASSUMPTION", "ENGINE_INPUTS", "EngineInputs", "connect",
+           "engine_wiring", "held_mixture_commands", "wiring_assumption"]
 
 ENGINE_INPUTS: dict[str, tuple[str, str]] = {
     "throttle": ("fcs/throttle-pos-norm", "fcs/throttle-cmd-norm"),
@@ -33,6 +33,14 @@ ENGINE_INPUTS: dict[str, tuple[str, str]] = {
     "advance": ("fcs/advance-pos-norm", "fcs/advance-cmd-norm"),
 }
 """Engine input -> (position, command) property of ``FGFCS`` (indexed per engine)."""
+
+CHAIN_GOVERNOR_ASSUMPTION = (
+    "constant-speed propeller(s): blade angle a state (propeller_pitch_<i>), moving at "
+    "(RPM - RPM_req) deg/s with RPM_req = minrpm + advance (maxrpm - minrpm) as in "
+    "FGPropeller, the advance the flight-control chain writes; a pitch state beyond the "
+    "blade-angle range returns to it (JSBSim holds it at the limit: the same steady "
+    "states); no feathering or reverse")
+"""The recorded assumption of constant-speed propellers governed by the chain."""
 
 
 def _spellings(base: str, index: int) -> tuple[str, ...]:

@@ -64,6 +64,7 @@ from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
 from symfd.jsbsim.engine_inputs import (
+    CHAIN_GOVERNOR_ASSUMPTION,
     connect,
     engine_wiring,
     held_mixture_commands,
@@ -621,6 +622,20 @@ def _engine_controls(propulsion: Any) -> list[Control]:
     return out
 
 
+def _record_wiring(wiring: tuple[dict[str, str], ...], propulsion: Any,
+                   assumptions: list[str]) -> None:
+    """Record the engine inputs the chain writes; a governor setting written for every
+    constant-speed propeller replaces the governor control's assumption."""
+    text = wiring_assumption(wiring)
+    if text is None:
+        return
+    assumptions.append(text)
+    governed = [w for e, w in zip(propulsion.engines, wiring, strict=True)
+                if getattr(e, "pitch_state", None) is not None]
+    if governed and all("advance" in w for w in governed):
+        assumptions[assumptions.index(GOVERNOR_ASSUMPTION)] = CHAIN_GOVERNOR_ASSUMPTION
+
+
 def _engine_reads(propulsion: Any, inp: AeroInput, record: Trace) -> None:
     """Evaluate the chain-written engine inputs at ``inp``, recording what they read."""
     if propulsion is not None and propulsion.inputs is not None:
@@ -720,10 +735,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
-    wiring = (wiring_assumption(engine_wiring(chain, len(propulsion.engines)))
-              if chain is not None and propulsion is not None else None)
-    if wiring is not None:
-        assumptions.append(wiring)
+    if chain is not None and propulsion is not None:
+        _record_wiring(engine_wiring(chain, len(propulsion.engines)), propulsion, assumptions)
 
     def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
         model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
