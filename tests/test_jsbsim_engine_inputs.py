@@ -200,3 +200,31 @@ def test_governor_reads_the_chain_advance(pa28_governor_chain, flap):
     assert governor.min_pitch < blade < governor.max_pitch
     assert rpm == pytest.approx(governor.min_rpm + advance * (governor.max_rpm
                                                               - governor.min_rpm), rel=1e-9)
+
+
+@pytest.mark.parametrize("pair", ["t38_chain", "c172x_chain", "pa28_governor_chain"])
+def test_toml_round_trip_keeps_the_engine_wiring(request, tmp_path, pair):
+    """The aircraft file of an import with the chain (aircraft_toml, `symfd import-jsbsim
+    --out`) wires the same engine inputs to the chain (T38 throttles, c172x mixture, the
+    pa28 copy's governor setting) and gives the same thrust, moments and engine-state
+    rates at a manoeuvring state with the afterburner lit, to the last bit."""
+    from symfd.aircraft import load_aircraft
+    from symfd.aircraft.aero import AeroInput
+    from symfd.jsbsim.tomlfile import aircraft_toml
+
+    imported = request.getfixturevalue(pair)[-1]
+    out = tmp_path / "wired.toml"
+    out.write_text(aircraft_toml(imported.aircraft, imported.assumptions, imported.source))
+    direct, written = imported.aircraft, load_aircraft(out)
+    assert written.control_names == direct.control_names
+    assert written.propulsion.inputs.wiring == direct.propulsion.inputs.wiring
+    states = {v.name: 0.8 if v.unit == "-" else 0.3 for v in direct.extra_states}
+    inp = AeroInput(airspeed=150.0, alpha=0.07, beta=0.03, p=0.1, q=0.05, r=-0.04, mach=0.45,
+                    density=1.0, speed_of_sound=330.0, qbar=11250.0, altitude=1500.0,
+                    controls={c: 0.7 if c == "throttle" else 0.1 for c in direct.control_names},
+                    cg=(0.1, 0.0, 0.05), states=states)
+    a, b = (ac.evaluate(ac.complete_input(inp)) for ac in (direct, written))
+    for key in ("force", "moment", "thrust", "thrust_moment"):
+        np.testing.assert_array_equal(np.ravel(getattr(a, key)), np.ravel(getattr(b, key)))
+    assert direct.state_derivatives(inp) == written.state_derivatives(inp)
+    assert np.ravel(a.thrust)[0] != 0.0
