@@ -44,6 +44,8 @@ def _symfd_input(fdm, aircraft) -> tuple[AeroInput, dict]:
                 if not mag}
     if "throttle" in aircraft.control_names:
         controls["throttle"] = g("fcs/throttle-pos-norm[0]")
+    if "propeller_rpm_reduction" in aircraft.control_names:  # 1 - JSBSim's advance
+        controls["propeller_rpm_reduction"] = 1.0 - g("fcs/advance-pos-norm[0]")
     settings = {s: g(p) for p, s in aircraft.aero.setting_properties.items()}
     cg = [(g("metrics/aero-rp-x-in") - g("inertia/cg-x-in")) * _IN,
           (g("inertia/cg-y-in") - g("metrics/aero-rp-y-in")) * _IN,

@@ -351,6 +351,8 @@ def _state(model, phi: float, theta: float, speed: float = 60.0, h: float = 1000
     else:
         radius = model.parameter_vector()[model.parameters.index("R_earth")]
         values.update(V_N=speed, R=radius + h)
+    engines = getattr(model.aircraft.propulsion, "engines", ())
+    values.update({e.state.name: 1.0 for e in engines if hasattr(e, "state")})  # rated rpm
     return values
 
 

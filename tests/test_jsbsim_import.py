@@ -164,9 +164,12 @@ def test_unknown_shipped_name():
 
 def _reference_trim(aircraft):
     """Trim at the reference condition (1000 m, the speed of C_L = 0.5): level with
-    thrust, else a glide; the bank is free for an aircraft without both a roll and a yaw
-    effector (one lateral control cannot hold both moments at zero bank)."""
+    thrust (else, where the engines cannot hold level flight, e.g. the B17's unboosted
+    pistons, whose level trim JSBSim's do_trim refuses too, the steady descent at full
+    throttle), else a glide; the bank is free for an aircraft without both a roll and a
+    yaw effector (one lateral control cannot hold both moments at zero bank)."""
     from symfd.eom import build_model
+    from symfd.errors import TrimError
     from symfd.trim import trim
 
     ref = aircraft.reference_condition
@@ -175,7 +178,12 @@ def _reference_trim(aircraft):
     model = build_model(aircraft)
     bank = [] if {"roll", "yaw"} <= {c.role for c in aircraft.controls} else ["phi"]
     if aircraft.propulsion is not None:
-        return trim(model, altitude=1000.0, airspeed=speed, free=bank)
+        try:
+            return trim(model, altitude=1000.0, airspeed=speed, free=bank)
+        except TrimError:
+            full = {c.name: c.max for c in aircraft.controls if c.role == "thrust"}
+            return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
+                        free=["gamma", *bank], fix=full)
     return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
                 free=["gamma", *bank])
 

@@ -34,6 +34,7 @@ __all__ = [
     "Geometry",
     "LIMIT_QUANTITIES",
     "PropulsionModel",
+    "StateDomain",
     "StatefulPropulsion",
     "Setting",
     "builtin_aircraft",
@@ -107,6 +108,17 @@ class StatefulPropulsion(PropulsionModel, Protocol):
 
     def state_derivatives(self, inp: AeroInput) -> Mapping[str, Any]:  # pragma: no cover
         """Name -> time derivative of each engine state at ``inp``."""
+        ...
+
+
+@runtime_checkable
+class StateDomain(Protocol):
+    """A model whose own states have a domain outside which its equations are undefined
+    (a propeller at rest has no advance ratio)."""
+
+    def check_states(self, values: Mapping[str, float]) -> None:  # pragma: no cover
+        """Raise :class:`~symfd.errors.ModelError` naming a state value (name -> value)
+        outside its domain and the domain expected."""
         ...
 
 
@@ -701,6 +713,17 @@ class Aircraft:
         engine = (tuple(self.propulsion.state_variables)
                   if isinstance(self.propulsion, StatefulPropulsion) else ())
         return engine + tuple(v for a in self.actuators for v in a.states)
+
+    def check_states(self, values: Mapping[str, float]) -> None:
+        """Check the values (name -> value) of :attr:`extra_states` against their domain.
+
+        Raises
+        ------
+        ModelError
+            A value outside its state's domain (see :class:`StateDomain`).
+        """
+        if isinstance(self.propulsion, StateDomain):
+            self.propulsion.check_states(values)
 
     def state_derivatives(self, inp: AeroInput) -> dict[str, Any]:
         """Name -> time derivative of each of :attr:`extra_states` at ``inp`` (its controls

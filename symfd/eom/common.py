@@ -138,6 +138,20 @@ def air_check(fun: ca.Function, atmosphere: Atmosphere
     return check
 
 
+def own_state_check(states: VariableSet, aircraft: Any
+                    ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: the aircraft's own states (engines, actuators) inside their domain
+    (:meth:`symfd.aircraft.Aircraft.check_states`)."""
+    names = [v.name for v in aircraft.extra_states]
+    index = [states.index(n) for n in names]
+
+    def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+        flat = np.ravel(x)
+        aircraft.check_states({n: float(flat[i]) for n, i in zip(names, index, strict=True)})
+
+    return check
+
+
 def euler_check(index: int) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
     """A numeric check: theta (state ``index``) away from the Euler-rate singularity."""
 

@@ -267,6 +267,8 @@ class JSBSimAero:
     assumptions : the approximations made when the aircraft was imported (text)
     fcs : the flight-control chain giving the surface properties from the commands
         (:mod:`symfd.jsbsim.fcs`), or None: the surfaces are the controls
+    engines : the propulsion whose ``properties(inp)`` (propeller thrust coefficient,
+        induced velocity, ...) the functions may read, or None
     """
 
     def __init__(self, forces: tuple[AxisFunctions, ...], moments: tuple[AxisFunctions, ...],
@@ -275,7 +277,8 @@ class JSBSimAero:
                  control_properties: Mapping[str, tuple[str, float, bool]],
                  setting_properties: Mapping[str, str], b_ft: float, cbar_ft: float,
                  area_ft2: float, cg: tuple[float, float, float],
-                 assumptions: tuple[str, ...] = (), fcs: FlightControl | None = None) -> None:
+                 assumptions: tuple[str, ...] = (), fcs: FlightControl | None = None,
+                 engines: Any = None) -> None:
         self.forces = forces
         self.moments = moments
         self.force_axes = force_axes
@@ -288,9 +291,11 @@ class JSBSimAero:
         self.cg = tuple(float(c) for c in cg)
         self.assumptions = tuple(assumptions)
         self.fcs = fcs
+        self.engines = engines
 
-    def properties(self, inp: AeroInput) -> dict[str, Scalar]:
-        """The properties known before any function runs (air data, controls, settings)."""
+    def properties(self, inp: AeroInput, engines: bool = True) -> dict[str, Scalar]:
+        """The properties known before any function runs (air data, controls, settings,
+        and unless ``engines`` is false the engine properties)."""
         props = LazyProperties(self.constants, derived_air_properties(inp, self.cbar_ft))
         props.update(air_properties(inp, self.b_ft, self.cbar_ft))
         props["aero/qbar-area"] = props["aero/qbar-psf"] * self.area_ft2
@@ -300,6 +305,8 @@ class JSBSimAero:
             props[prop] = bk.fabs(value) if magnitude else value
         for prop, setting in self.setting_properties.items():
             props[prop] = inp.settings[setting]
+        if engines and self.engines is not None:
+            props.update(self.engines.properties(inp))
         return props
 
     def _resolver(self, props: dict[str, Scalar], record: Trace | None = None) -> Any:
@@ -328,9 +335,19 @@ class JSBSimAero:
                        overrides: Mapping[str, Scalar] | None = None) -> Scalar:
         """The value of property ``name`` at ``inp`` (JSBSim units), e.g. a surface
         position the flight-control chain computes from the commands."""
-        props = self.properties(inp)
+        return self.property_values(inp, (name,), overrides)[name]
+
+    def property_values(self, inp: AeroInput, names: tuple[str, ...],
+                        overrides: Mapping[str, Scalar] | None = None, engines: bool = True,
+                        record: Trace | None = None) -> dict[str, Scalar]:
+        """Name -> value of each property of ``names`` at ``inp`` in one evaluation of the
+        chain; ``engines=False`` leaves the engine properties out (for the engines' own
+        inputs, :mod:`symfd.jsbsim.engine_inputs`); ``record`` collects what the chain
+        used."""
+        props = self.properties(inp, engines)
         props.update(overrides or {})
-        return self._resolver(props)(name, Node("property", {}, "<request>", 0, text=name))
+        resolve = self._resolver(props, record)
+        return {n: resolve(n, Node("property", {}, "<request>", 0, text=n)) for n in names}
 
     @staticmethod
     def _sum(nodes: tuple[Node, ...], resolve: Any) -> Scalar:

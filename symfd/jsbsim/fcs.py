@@ -596,22 +596,6 @@ class FlightControl:
             for prop in _outputs(node):
                 self.writers.setdefault(prop, []).append(k)
 
-    def check_throttle_positions(self) -> None:
-        """Refuse a chain that writes ``fcs/throttle-pos-norm``: the imported engines read
-        the throttle command (``FGFCS`` copies it to the position).
-
-        Raises
-        ------
-        UnsupportedConstructError
-            Naming the writing component and its ``file:line``.
-        """
-        for name, writers in self.writers.items():
-            if name.startswith(THROTTLE_POSITION):
-                node = self.components[writers[-1]]
-                raise UnsupportedConstructError(
-                    f"{name} written by the flight-control chain", node.where,
-                    "the imported engines read the throttle command")
-
     def provides(self, name: str) -> bool:
         """Whether the chain (or ``FGFCS`` for it) gives the value of property ``name``."""
         return (name in self.writers or _surface(name) is not None

@@ -1,10 +1,17 @@
 """Turbine engines of an imported JSBSim aircraft at steady state (``FGTurbine::Trim``).
 
-Each ``<engine>`` whose file is a ``<turbine_engine>`` without augmentation gives,
-with the throttle ``T`` (one control for all engines, ``fcs/throttle-pos-norm``)::
+Each ``<engine>`` whose file is a ``<turbine_engine>`` gives, with the throttle ``T``
+(one control for all engines, ``fcs/throttle-pos-norm``, or the position the imported
+flight-control chain writes, :mod:`symfd.jsbsim.engine_inputs`; ``T_d = min(T, 1)``)::
 
     idle = F_mil * IdleThrust(mach, h_rho)
-    thrust = (idle + (F_mil - idle) * MilThrust(mach, h_rho) * T^2) * (1 - bleed)
+    thrust = (idle + (F_mil - idle) * MilThrust(mach, h_rho) * T_d^2) * (1 - bleed)
+
+and with an afterburner (:class:`Augmentation`) the augmented thrust
+``F_max * AugThrust(mach, h_rho)`` above ``T = 0.99`` (``augmethod`` 1) or blended in
+by ``T - 1`` for ``T`` in [1, 2] (``augmethod`` 2; the throttle then ranges to 2, as
+JSBSim's ``fcs/throttle-pos-norm`` does); ``augmethod`` 0 (lit by a property) is held
+off.
 
 which is JSBSim's engine at N2 = idle + T (max - idle), the steady state of its
 spool dynamics (no spool lag: the power is at its target, as in JSBSim's trim).
@@ -18,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput
@@ -27,7 +34,10 @@ from symfd.jsbsim.aero import FT, LBF, air_properties
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
 from symfd.jsbsim.xmlsafe import Node
 
-__all__ = ["THROTTLE", "Turbine", "TurbinePropulsion"]
+if TYPE_CHECKING:
+    from symfd.jsbsim.engine_inputs import EngineInputs
+
+__all__ = ["THROTTLE", "Augmentation", "Turbine", "TurbinePropulsion"]
 
 THROTTLE = "throttle"
 """Name of the common throttle control [-], 0 idle to 1 military."""
@@ -54,17 +64,46 @@ class Turbine:
     military: Node
     position: tuple[float, float, float]
     direction: tuple[float, float, float]
+    augmentation: Augmentation | None = None
 
     def thrust_lbf(self, props: dict[str, Scalar], throttle: Scalar) -> Scalar:
-        """Steady-state thrust [lbf] at the properties ``props`` and ``throttle``."""
+        """Steady-state thrust [lbf] at the properties ``props`` and ``throttle``
+        (``FGTurbine::Trim``; a throttle above 1 is the afterburner command)."""
         def resolve(name: str, node: Node) -> Scalar:
             if name not in props:
                 raise UnsupportedConstructError(f"property {name!r}", node.where)
             return props[name]
 
+        dry_throttle = bk.where(throttle > 1.0, 1.0, throttle)
         idle = self.mil_thrust * evaluate(self.idle, resolve)
         military = (self.mil_thrust - idle) * evaluate(self.military, resolve)
-        return (idle + military * throttle * throttle) * (1.0 - self.bleed)
+        dry = (idle + military * dry_throttle * dry_throttle) * (1.0 - self.bleed)
+        aug = self.augmentation
+        if aug is None or aug.method == 0:
+            return dry
+        full = aug.max_thrust * evaluate(aug.lookup, resolve)
+        if aug.method == 1:
+            n2 = aug.idle_n2 + dry_throttle * (aug.max_n2 - aug.idle_n2)
+            return bk.where(dry_throttle > 0.99, bk.where(n2 > 97.0, full, dry), dry)
+        command = bk.where(throttle > 2.0, 1.0, bk.where(throttle > 1.0, throttle - 1.0, 0.0))
+        return dry + (full - dry) * command
+
+
+@dataclass(frozen=True)
+class Augmentation:
+    """The afterburner of a turbine (``<augmented>1``) at steady state (``FGTurbine::Trim``).
+
+    ``method`` (``<augmethod>``): 0, lit by the property
+    ``propulsion/engine[i]/augmentation``, held off here; 1, lit at throttle > 0.99 (and
+    N2 > 97 %), thrust ``max_thrust * AugThrust``; 2, a throttle ``1 + c`` (c in [0, 1])
+    blends the military thrust towards ``max_thrust * AugThrust`` by ``c``.
+    """
+
+    method: int
+    max_thrust: float
+    lookup: Node
+    idle_n2: float
+    max_n2: float
 
 
 def thruster_direction(pitch: float, yaw: float) -> tuple[float, float, float]:
@@ -80,6 +119,16 @@ class TurbinePropulsion:
     def __init__(self, engines: tuple[Turbine, ...], b_ft: float, cbar_ft: float) -> None:
         self.engines = engines
         self.b_ft, self.cbar_ft = b_ft, cbar_ft
+        self.inputs: EngineInputs | None = None
+        """The engine inputs the flight-control chain writes
+        (:mod:`symfd.jsbsim.engine_inputs`), or None: the :data:`THROTTLE` control."""
+
+    @property
+    def throttle_max(self) -> float:
+        """The throttle's upper limit: 2 with an afterburner of method 2 (1 + command),
+        else 1."""
+        return 2.0 if any(e.augmentation is not None and e.augmentation.method == 2
+                          for e in self.engines) else 1.0
 
     def properties(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties the engine tables read (JSBSim units)."""
@@ -91,7 +140,10 @@ class TurbinePropulsion:
                     ) -> list[Scalar]:
         """Each engine's thrust [lbf]; ``overrides`` replaces property values."""
         props = {**self.properties(inp), **(overrides or {})}
-        return [e.thrust_lbf(props, inp.controls[THROTTLE]) for e in self.engines]
+        written = self.inputs(inp, props) if self.inputs is not None else [{} for _ in
+                                                                            self.engines]
+        return [e.thrust_lbf(props, w["throttle"] if "throttle" in w else inp.controls[THROTTLE])
+                for e, w in zip(self.engines, written, strict=True)]
 
     def thrust(self, inp: AeroInput, overrides: dict[str, Scalar] | None = None
                ) -> tuple[Any, Any]:
