@@ -84,3 +84,27 @@ def _jsbsim_level_trim(fdm, tmp: Path, h_ft: float, mach: float) -> None:
     fdm.run_ic()
     fdm["gear/gear-pos-norm"] = 0.0
     fdm.do_trim(1)
+
+
+def small_aircraft_xml(name: str, sections: str, *, wing: tuple[float, float, float] = (100,
+                       20, 5), cg_in: tuple[float, float, float] = (100, 0, 0),
+                       metrics: str = "", version: str = ' version="2.0"') -> str:
+    """A small JSBSim aircraft file: ``<metrics>`` (wing area [ft^2], span and chord [ft]
+    ``wing``, the aero reference point at x = 100 in, extra ``metrics`` elements), an
+    empty mass of 3000 lb with Ixx, Iyy, Izz = 1000, 1500, 2200 slug ft^2 at ``cg_in``
+    [in], then ``sections`` (the elements under test, up to ``</fdm_config>``)."""
+    area, span, chord = wing
+    x, y, z = cg_in
+    return f"""<?xml version="1.0"?>
+<fdm_config name="{name}"{version}>
+ <metrics>
+  <wingarea unit="FT2">{area:g}</wingarea><wingspan unit="FT">{span:g}</wingspan>
+  <chord unit="FT">{chord:g}</chord>{metrics}
+  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
+ </metrics>
+ <mass_balance>
+  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
+  <emptywt unit="LBS">3000</emptywt>
+  <location name="CG" unit="IN"><x>{x:g}</x><y>{y:g}</y><z>{z:g}</z></location>
+ </mass_balance>
+{sections}"""

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_jsbsim_import import _sandbox
+from jsbsim_support import _sandbox, small_aircraft_xml
 
 from symfd.aircraft import Aircraft, load_aircraft
 from symfd.aircraft.aero import AeroInput
@@ -240,18 +240,7 @@ def test_section_files_as_jsbsim_loads_them(tmp_path):
     np.testing.assert_allclose(aircraft.inertia, ref, rtol=1e-9, atol=1e-9 * ref.max())
 
 
-_AXIS_READS = """<?xml version="1.0"?>
-<fdm_config name="flaps" version="2.0">
- <metrics>
-  <wingarea unit="FT2">200</wingarea><wingspan unit="FT">40</wingspan><chord unit="FT">5</chord>
-  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
- </metrics>
- <mass_balance>
-  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
-  <emptywt unit="LBS">3000</emptywt>
-  <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location>
- </mass_balance>
- <aerodynamics>
+_AXIS_READS = small_aircraft_xml("flaps", """ <aerodynamics>
   <axis name="LIFT">
    <function name="aero/coefficient/CLalpha"><product><property>aero/qbar-area</property>
     <property>aero/alpha-rad</property><value>5</value></product></function>
@@ -267,7 +256,7 @@ _AXIS_READS = """<?xml version="1.0"?>
   </axis>
  </aerodynamics>
 </fdm_config>
-"""
+""", wing=(200, 40, 5))
 
 
 def test_moment_reads_a_named_force_axis_function(tmp_path):
@@ -317,18 +306,7 @@ def test_gas_cells_refused_by_name(name):
     assert re.search(rf"{name}\.xml:\d+$", info.value.where)
 
 
-_ATTITUDE = """<?xml version="1.0"?>
-<fdm_config name="attitude" version="2.0">
- <metrics>
-  <wingarea unit="FT2">200</wingarea><wingspan unit="FT">40</wingspan><chord unit="FT">5</chord>
-  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
- </metrics>
- <mass_balance>
-  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
-  <emptywt unit="LBS">3000</emptywt>
-  <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location>
- </mass_balance>
- <aerodynamics>
+_ATTITUDE = small_aircraft_xml("attitude", """ <aerodynamics>
   <axis name="ROLL"><function name="aero/l"><product><property>aero/qbar-area</property>
    <property>metrics/bw-ft</property><property>attitude/roll-rad</property>
    <value>-0.005</value></product></function></axis>
@@ -337,7 +315,7 @@ _ATTITUDE = """<?xml version="1.0"?>
    <value>0.001</value></product></function></axis>
  </aerodynamics>
 </fdm_config>
-"""
+""", wing=(200, 40, 5))
 
 
 def _state(model, phi: float, theta: float, speed: float = 60.0, h: float = 1000.0) -> dict:

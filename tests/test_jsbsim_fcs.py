@@ -24,22 +24,15 @@ from symfd.jsbsim.xmlsafe import parse_xml
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import _G_FT, _jsbsim_level_trim, _sandbox, _symfd_input  # noqa: E402
+from jsbsim_support import (  # noqa: E402
+    _G_FT,
+    _jsbsim_level_trim,
+    _sandbox,
+    _symfd_input,
+    small_aircraft_xml,
+)
 
-_TINY = """<?xml version="1.0"?>
-<fdm_config name="fcstest" version="2.0" release="ALPHA">
- <metrics>
-  <wingarea unit="FT2">100</wingarea><wingspan unit="FT">20</wingspan><chord unit="FT">5</chord>
-  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
-  <location name="EYEPOINT" unit="IN"><x>50</x><y>0</y><z>20</z></location>
-  <location name="VRP" unit="IN"><x>0</x><y>0</y><z>0</z></location>
- </metrics>
- <mass_balance>
-  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
-  <emptywt unit="LBS">3000</emptywt>
-  <location name="CG" unit="IN"><x>104</x><y>0</y><z>0</z></location>
- </mass_balance>
- <ground_reactions><contact type="STRUCTURE" name="TAIL">
+_TINY = small_aircraft_xml("fcstest", """ <ground_reactions><contact type="STRUCTURE" name="TAIL">
   <location unit="IN"><x>200</x><y>0</y><z>-10</z></location>
   <static_friction>0.8</static_friction><dynamic_friction>0.5</dynamic_friction>
   <spring_coeff unit="LBS/FT">20000</spring_coeff>
@@ -152,7 +145,9 @@ _TINY = """<?xml version="1.0"?>
    </product></function></axis>
  </aerodynamics>
 </fdm_config>
-"""
+""", cg_in=(104, 0, 0), version=' version="2.0" release="ALPHA"', metrics="""
+  <location name="EYEPOINT" unit="IN"><x>50</x><y>0</y><z>20</z></location>
+  <location name="VRP" unit="IN"><x>0</x><y>0</y><z>0</z></location>""")
 
 _EXTRA = """<?xml version="1.0"?>
 <system name="extra">

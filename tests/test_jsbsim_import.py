@@ -23,7 +23,14 @@ from symfd.jsbsim.xmlsafe import parse_xml
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import _G_FT, _IN, _jsbsim_level_trim, _sandbox, _symfd_input  # noqa: E402
+from jsbsim_support import (  # noqa: E402
+    _G_FT,
+    _IN,
+    _jsbsim_level_trim,
+    _sandbox,
+    _symfd_input,
+    small_aircraft_xml,
+)
 
 
 @pytest.fixture(scope="module", params=["c172x", "737", "f16"])
@@ -381,19 +388,7 @@ def test_toml_out_needs_a_toml_name(tmp_path, capsys):
     assert "expected a FILE.toml" in capsys.readouterr().err
 
 
-_TINY = """<?xml version="1.0"?>
-<fdm_config name="tiny">
- <metrics>
-  <wingarea unit="FT2">100</wingarea><wingspan unit="FT">20</wingspan><chord unit="FT">5</chord>
-  <wing_incidence unit="DEG">2</wing_incidence>
-  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
- </metrics>
- <mass_balance>
-  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
-  <emptywt unit="LBS">3000</emptywt>
-  <location name="CG" unit="IN"><x>112</x><y>0</y><z>-6</z></location>
- </mass_balance>
- <flight_control name="fcs"><channel name="pitch">
+_TINY = small_aircraft_xml("tiny", """ <flight_control name="fcs"><channel name="pitch">
   <actuator name="fcs/elevator-pos-rad"><input>fcs/elevator-cmd-norm</input>
    <clipto><min>-0.3</min><max>0.2</max></clipto></actuator>
  </channel></flight_control>
@@ -418,7 +413,8 @@ _TINY = """<?xml version="1.0"?>
    </ifthen></product></function></axis>
  </aerodynamics>
 </fdm_config>
-"""
+""", cg_in=(112, 0, -6), version="", metrics="""
+  <wing_incidence unit="DEG">2</wing_incidence>""")
 
 
 def test_small_aircraft_against_closed_forms(tmp_path):
