@@ -108,3 +108,54 @@ def small_aircraft_xml(name: str, sections: str, *, wing: tuple[float, float, fl
   <location name="CG" unit="IN"><x>{x:g}</x><y>{y:g}</y><z>{z:g}</z></location>
  </mass_balance>
 {sections}"""
+
+
+def jsbsim_trim_model(fdm, aircraft):
+    """symfd's Euler model of ``aircraft`` in JSBSim's air and local gravity at its current
+    state (after :func:`_jsbsim_level_trim`), and JSBSim's true airspeed [m/s]."""
+    from symfd.atmosphere import ConstantAtmosphere
+    from symfd.eom import build_model
+
+    g = fdm.get_property_value
+    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
+                             speed_of_sound=g("atmosphere/a-fps") * FT)
+    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
+    return model, g("velocities/vt-fps") * FT
+
+
+def level_residual(model, result, speed: float, pitch: str, throttle: str = "throttle"):
+    """(u_dot, w_dot, q_dot) of ``model`` in level flight at ``speed`` [m/s] over z =
+    (alpha, the ``pitch`` control, the ``throttle`` control), every other state and input
+    at the trim ``result``'s, as a named Function, and its exact Jacobian."""
+    import casadi as ca
+
+    states, inputs = list(model.states.names), list(model.inputs.names)
+    z = ca.SX.sym("z", 3)
+    x = ca.SX(ca.DM(result.x))
+    for name, value in (("u", speed * ca.cos(z[0])), ("w", speed * ca.sin(z[0])),
+                        ("theta", z[0])):
+        x[states.index(name)] = value
+    u = ca.SX(ca.DM(result.u))
+    u[inputs.index(pitch)] = z[1]
+    u[inputs.index(throttle)] = z[2]
+    xdot = model.f(x, u, result.p)
+    r = ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
+    return (ca.Function("trim_residual", [z], [r], ["z"], ["r"]),
+            ca.Function("trim_jacobian", [z], [ca.jacobian(r, z)], ["z"], ["J"]))
+
+
+def assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s) -> None:
+    """At JSBSim's trimmed point ``z_j`` symfd's residual equals JSBSim's reported
+    accelerations (to 1e-6 m/s^2, rad/s^2: JSBSim's leftover alphadot ~1e-7 rad/s in its
+    Cm_alphadot term) and lies inside JSBSim's trim tolerance (1e-3 ft/s^2, 1e-4
+    rad/s^2); symfd's trim ``z_s`` differs from ``z_j`` by the Newton step -J^-1 r (5 %)."""
+    import numpy as np
+
+    g = fdm.get_property_value
+    r_j = residual(z_j).full().ravel()
+    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
+                g("accelerations/qdot-rad_sec2")]
+    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
+    assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
+    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
+    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)

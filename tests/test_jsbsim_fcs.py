@@ -18,7 +18,7 @@ import pytest
 from symfd.aircraft import load_aircraft
 from symfd.errors import AircraftError, UnsupportedConstructError
 from symfd.jsbsim import import_jsbsim
-from symfd.jsbsim.aero import FT, SLUG, JSBSimAero
+from symfd.jsbsim.aero import FT, JSBSimAero
 from symfd.jsbsim.fcs import FlightControl, chain_constants, flight_control_channels
 from symfd.jsbsim.xmlsafe import parse_xml
 
@@ -29,6 +29,9 @@ from jsbsim_support import (  # noqa: E402
     _jsbsim_level_trim,
     _sandbox,
     _symfd_input,
+    assert_newton_step_from_jsbsim,
+    jsbsim_trim_model,
+    level_residual,
     small_aircraft_xml,
 )
 
@@ -466,9 +469,6 @@ def test_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach, attitude):
     JSBSim's residual (within its 1e-3 ft/s^2, 1e-4 rad/s^2 tolerance) leaves, 5 %; the
     elevator position both give follows from the command through the chain. The trim
     compared is of the Euler or the quaternion model."""
-    import casadi as ca
-
-    from symfd.atmosphere import ConstantAtmosphere
     from symfd.eom import build_model
     from symfd.trim import trim
 
@@ -476,43 +476,21 @@ def test_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach, attitude):
     aircraft = imported.aircraft
     _jsbsim_level_trim(fdm, tmp, h_ft, mach)
     g = fdm.get_property_value
-    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
-                             speed_of_sound=g("atmosphere/a-fps") * FT)
-    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
-    speed = g("velocities/vt-fps") * FT
+    model, speed = jsbsim_trim_model(fdm, aircraft)
     result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed)
-    states, inputs = list(model.states.names), list(model.inputs.names)
-
-    def derivatives(z):
-        x = ca.SX(ca.DM(result.x))
-        x[states.index("u")] = speed * ca.cos(z[0])
-        x[states.index("w")] = speed * ca.sin(z[0])
-        x[states.index("theta")] = z[0]
-        u = ca.SX(ca.DM(result.u))
-        u[inputs.index("elevator_cmd_norm")] = z[1]
-        u[inputs.index("throttle")] = z[2]
-        xdot = model.f(x, u, result.p)
-        return ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
-
-    z = ca.SX.sym("z", 3)
-    residual = ca.Function("trim_residual", [z], [derivatives(z)], ["z"], ["r"])
-    jacobian = ca.Function("trim_jacobian", [z], [ca.jacobian(derivatives(z), z)], ["z"], ["J"])
+    inputs = list(model.inputs.names)
+    residual, jacobian = level_residual(model, result, speed, "elevator_cmd_norm")
     # JSBSim trims q_dot with the pitch-trim command (elevator command 0), symfd with the
     # elevator command; both chains add the two (fcs/pitch-trim-sum)
     assert g("fcs/elevator-cmd-norm") == 0.0
     z_j = [g("aero/alpha-rad"), g("fcs/pitch-trim-cmd-norm"), g("fcs/throttle-cmd-norm[0]")]
     trimmed = result if attitude == "euler" else trim(
-        build_model(aircraft, attitude=attitude, atmosphere=air,
+        build_model(aircraft, attitude=attitude, atmosphere=model.form.atmosphere,
                     parameters={"g": g(_G_FT) * FT}),
         altitude=g("position/h-sl-ft") * FT, airspeed=speed)
     z_s = [trimmed.outputs["alpha"], trimmed.u[inputs.index("elevator_cmd_norm")],
            trimmed.u[inputs.index("throttle")]]
-    r_j = residual(z_j).full().ravel()
-    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
-                g("accelerations/qdot-rad_sec2")]
-    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
-    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
-    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s)
     inp, _ = _symfd_input(fdm, aircraft)
     assert float(aircraft.aero.property_value(inp, "fcs/elevator-pos-rad")) == pytest.approx(
         g("fcs/elevator-pos-rad"), rel=1e-12)

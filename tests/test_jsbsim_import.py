@@ -29,6 +29,9 @@ from jsbsim_support import (  # noqa: E402
     _jsbsim_level_trim,
     _sandbox,
     _symfd_input,
+    assert_newton_step_from_jsbsim,
+    jsbsim_trim_model,
+    level_residual,
     small_aircraft_xml,
 )
 
@@ -308,9 +311,6 @@ def test_level_trim_agrees_with_jsbsim_trim(turbine_pair, tmp_path, h_ft, mach, 
     1e-3 ft/s^2, 1e-4 rad/s^2 tolerance) leaves, J the exact Jacobian of (udot, wdot,
     qdot) over (alpha, elevator, throttle) of the Euler model; the trim itself is of the
     Euler or the quaternion model."""
-    import casadi as ca
-
-    from symfd.atmosphere import ConstantAtmosphere
     from symfd.eom import build_model
     from symfd.trim import trim
 
@@ -318,44 +318,18 @@ def test_level_trim_agrees_with_jsbsim_trim(turbine_pair, tmp_path, h_ft, mach, 
     aircraft = imported.aircraft
     _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
     g = fdm.get_property_value
-    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
-                             speed_of_sound=g("atmosphere/a-fps") * FT)
-    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
-    speed = g("velocities/vt-fps") * FT
+    model, speed = jsbsim_trim_model(fdm, aircraft)
     result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed)
-    states = list(model.states.names)
     inputs = list(model.inputs.names)
-
-    def derivatives(alpha, elevator, throttle):
-        x = ca.SX(ca.DM(result.x))
-        x[states.index("u")] = speed * ca.cos(alpha)
-        x[states.index("w")] = speed * ca.sin(alpha)
-        x[states.index("theta")] = alpha
-        u = ca.SX(ca.DM(result.u))
-        u[inputs.index("elevator_pos_rad")] = elevator
-        u[inputs.index("throttle")] = throttle
-        xdot = model.f(x, u, result.p)
-        return ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
-
-    z = ca.SX.sym("z", 3)
-    residual = ca.Function("trim_residual", [z], [derivatives(z[0], z[1], z[2])], ["z"], ["r"])
-    jacobian = ca.Function("trim_jacobian", [z], [ca.jacobian(residual(z), z)], ["z"], ["J"])
+    residual, jacobian = level_residual(model, result, speed, "elevator_pos_rad")
     z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm[0]")]
     trimmed = result if attitude == "euler" else trim(
-        build_model(aircraft, attitude=attitude, atmosphere=air,
+        build_model(aircraft, attitude=attitude, atmosphere=model.form.atmosphere,
                     parameters={"g": g(_G_FT) * FT}),
         altitude=g("position/h-sl-ft") * FT, airspeed=speed)
     z_s = [trimmed.outputs["alpha"], trimmed.u[inputs.index("elevator_pos_rad")],
            trimmed.u[inputs.index("throttle")]]
-    r_j = residual(z_j).full().ravel()
-    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
-                g("accelerations/qdot-rad_sec2")]
-    # to 1e-6 (300 times below JSBSim's trim tolerance): JSBSim's trim leaves alphadot
-    # ~1e-7 rad/s in its Cm_alphadot term and theta is rebuilt here as alpha (level)
-    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
-    assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
-    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
-    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s)
 
 
 @pytest.mark.parametrize("name", ["c172x", "737"])

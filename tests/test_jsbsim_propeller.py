@@ -11,8 +11,16 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from jsbsim_support import (
+    _G_FT,
+    _jsbsim_level_trim,
+    _sandbox,
+    _symfd_input,
+    assert_newton_step_from_jsbsim,
+    jsbsim_trim_model,
+    level_residual,
+)
 from scipy.optimize import brentq
-from test_jsbsim_import import _G_FT, _jsbsim_level_trim, _sandbox, _symfd_input
 
 from symfd.aircraft.aero import AeroInput
 from symfd.atmosphere import ConstantAtmosphere
@@ -284,37 +292,17 @@ def test_f16_level_trim_with_afterburner_agrees_with_jsbsim(f16_pair, tmp_path, 
     aircraft = imported.aircraft
     _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
     g = fdm.get_property_value
-    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
-                             speed_of_sound=g("atmosphere/a-fps") * FT)
-    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
-    speed = g("velocities/vt-fps") * FT
+    model, speed = jsbsim_trim_model(fdm, aircraft)
     inp, _ = _symfd_input(fdm, aircraft)
     free = ("elevator_pos_rad", "throttle", "aileron_pos_rad", "rudder_pos_rad")
     held = {n: v for n, v in inp.controls.items() if n not in free}  # lef, flaperon, ...
     result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed, fix=held)
-    states, inputs = list(model.states.names), list(model.inputs.names)
-    z = ca.SX.sym("z", 3)
-    x = ca.SX(ca.DM(result.x))
-    for name, value in (("u", speed * ca.cos(z[0])), ("v", 0.0), ("w", speed * ca.sin(z[0])),
-                        ("theta", z[0]), ("phi", 0.0)):
-        x[states.index(name)] = value
-    u = ca.SX(ca.DM(result.u))
-    u[inputs.index("elevator_pos_rad")] = z[1]
-    u[inputs.index("throttle")] = z[2]
-    xdot = model.f(x, u, result.p)
-    r = ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
-    residual = ca.Function("f16_residual", [z], [r], ["z"], ["r"])
-    jacobian = ca.Function("f16_jacobian", [z], [ca.jacobian(r, z)], ["z"], ["J"])
+    inputs = list(model.inputs.names)
+    residual, jacobian = level_residual(model, result, speed, "elevator_pos_rad")
     z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm")]
     z_s = [result.outputs["alpha"], result.u[inputs.index("elevator_pos_rad")],
            result.u[inputs.index("throttle")]]
-    r_j = residual(z_j).full().ravel()
-    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
-                g("accelerations/qdot-rad_sec2")]
-    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
-    assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
-    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
-    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s)
     assert (z_s[2] > 1.0) == (mach > 1.0)  # afterburning exactly in the supersonic case
 
 
