@@ -159,3 +159,21 @@ def assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s) -> None:
     assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
     step = -np.linalg.solve(jacobian(z_j).full(), r_j)
     np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+
+
+def assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed=None):
+    """symfd's aerodynamic force and its moment about the c.g. (from the aero reference
+    point's) at ``inp`` equal JSBSim's ``forces/fb*-aero-lbs`` and ``moments/*-aero-lbsft``
+    to 1e-9 relative; returns symfd's ``(f_rp, f_cg, m_rp)``."""
+    import numpy as np
+
+    g = fdm.get_property_value
+    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
+    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
+    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
+    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
+    np.testing.assert_allclose(np.add(f_rp, f_cg), ref_force, rtol=1e-9,
+                               atol=1e-9 * np.max(np.abs(ref_force)))
+    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
+                               atol=1e-9 * np.max(np.abs(ref_moment)))
+    return f_rp, f_cg, m_rp

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from jsbsim_support import _sandbox, small_aircraft_xml
+from jsbsim_support import _sandbox, assert_aero_loads_equal_jsbsim, small_aircraft_xml
 
 from symfd.aircraft import Aircraft, load_aircraft
 from symfd.aircraft.aero import AeroInput
@@ -444,15 +444,9 @@ def test_attitude_reading_aircraft_forces_equal_jsbsim(tmp_path, name, banked_ro
     inp = replace(inp, attitude=(g("attitude/phi-rad"), g("attitude/theta-rad"),
                                  g("attitude/psi-rad")))
     assert abs(g("attitude/phi-rad")) > 0.3
-    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
-    force = np.add(f_rp, f_cg)
-    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
-    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(force, ref_force, rtol=1e-9, atol=1e-9 * abs(ref_force).max())
-    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
-                               atol=1e-9 * abs(ref_moment).max())
+    _, _, m_rp = assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed)
     level = aircraft.aero.body_loads(replace(inp, attitude=(0.0, 0.0, 0.0)), fixed)
+    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
     change = np.max(np.abs(np.subtract(level[2], m_rp))) / abs(ref_moment).max()
     assert (change > 1e-4) == banked_roll_moment
 
@@ -549,12 +543,6 @@ def test_propulsion_loads_read_by_aero_are_zero_without_propulsion(tmp_path):
     assert "moments/l-prop-lbsft = 0, as the propulsion is not imported" in imported.assumptions
     aircraft = imported.aircraft
     inp, fixed = _symfd_input(fdm, aircraft)
-    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
-    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
-    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(np.add(f_rp, f_cg), ref_force, rtol=1e-9,
-                               atol=1e-9 * abs(ref_force).max())
-    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9, atol=1e-9 * abs(ref_moment).max())
+    _, _, m_rp = assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed)
     powered = aircraft.aero.body_loads(inp, {**fixed, "moments/l-prop-lbsft": 250.0})[2]
     assert powered[0] - m_rp[0] == pytest.approx(-250.0, rel=1e-12)

@@ -29,6 +29,7 @@ from jsbsim_support import (  # noqa: E402
     _jsbsim_level_trim,
     _sandbox,
     _symfd_input,
+    assert_aero_loads_equal_jsbsim,
     assert_newton_step_from_jsbsim,
     jsbsim_trim_model,
     level_residual,
@@ -254,13 +255,7 @@ def test_forces_with_the_chain_equal_jsbsim(tiny):
     state, commands = _TINY_CASES[1]
     _settled(fdm, state, {f"fcs/{k}-cmd-norm": v for k, v in commands.items()})
     inp, _ = _symfd_input(fdm, imported.aircraft)
-    f_rp, f_cg, m_rp = imported.aircraft.aero.body_loads(inp)
-    g = fdm.get_property_value
-    ref = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    np.testing.assert_allclose(np.add(f_rp, f_cg), ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
-    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
-    ref_m = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(moment, ref_m, rtol=1e-9, atol=1e-9 * abs(ref_m).max())
+    assert_aero_loads_equal_jsbsim(fdm, imported.aircraft, inp)
 
 
 def test_controls_roles_and_recorded_loops(tiny):

@@ -29,6 +29,7 @@ from jsbsim_support import (  # noqa: E402
     _jsbsim_level_trim,
     _sandbox,
     _symfd_input,
+    assert_aero_loads_equal_jsbsim,
     assert_newton_step_from_jsbsim,
     jsbsim_trim_model,
     level_residual,
@@ -81,17 +82,7 @@ def test_forces_and_moments_equal_jsbsim(pair, state):
     speed = 180.0 if "c172" in str(imported.source) else 600.0
     _jsbsim_state(fdm, STATES[state], speed)
     inp, fixed = _symfd_input(fdm, aircraft)
-    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
-    force = np.add(f_rp, f_cg)
-    r = np.asarray(inp.cg) / FT
-    moment = np.asarray(m_rp) - np.cross(r, f_rp)
-    g = fdm.get_property_value
-    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(force, ref_force, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_force)))
-    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_moment)))
+    assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed)
 
 
 def test_steady_model_uses_zero_alphadot_and_matches_evaluate(pair):

@@ -16,6 +16,7 @@ from jsbsim_support import (
     _jsbsim_level_trim,
     _sandbox,
     _symfd_input,
+    assert_aero_loads_equal_jsbsim,
     assert_newton_step_from_jsbsim,
     jsbsim_trim_model,
     level_residual,
@@ -414,15 +415,7 @@ def test_aerodynamics_reading_the_propeller_equal_jsbsim(c172p_pair, h_ft, speed
     engine = aircraft.propulsion.engines[0]
     inp = type(inp)(**{**inp.__dict__, "states": {engine.state.name: g(
         "propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60 / engine.rated_speed}})
-    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
-    force = np.add(f_rp, f_cg)
-    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
-    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(force, ref_force, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_force)))
-    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_moment)))
+    assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed)
 
 
 @pytest.mark.parametrize("name", ["pa28", "f16"])
