@@ -301,18 +301,20 @@ def _layout(names: tuple[str, ...], units: tuple[tuple[str, str], ...]) -> _Layo
                    np.array([i for i, g in enumerate(groups) if g != "position"], dtype=int))
 
 
-def _scales(layout: _Layout, lam: np.ndarray, reference_speed: float,
+def _scales(layout: _Layout, lam: np.ndarray, reference_speed: np.ndarray,
             neutral: np.ndarray) -> np.ndarray:
     """Factors that make eigenvector components dimensionless angles: one row per root of
-    ``lam``, one column per variable. Velocities over V0, positions times g/V0^2 (g dh/V0^2
-    ~ dV/V0), rates over |lambda| (rates and angles are not comparable at lambda = 0, so a
-    neutral root's rates are taken as they are), each in SI/radians."""
-    fixed = np.where(layout.velocity, 1.0 / reference_speed,
-                     np.where(layout.position, STANDARD_GRAVITY / reference_speed**2, 1.0))
+    ``lam`` (``reference_speed``: its point's V0), one column per variable. Velocities over
+    V0, positions times g/V0^2 (g dh/V0^2 ~ dV/V0), rates over |lambda| (rates and angles
+    are not comparable at lambda = 0, so a neutral root's rates are taken as they are),
+    each in SI/radians."""
+    v0 = reference_speed[:, None]
+    fixed = np.where(layout.velocity[None, :], 1.0 / v0,
+                     np.where(layout.position[None, :], STANDARD_GRAVITY / v0**2, 1.0))
     magnitude = np.where(neutral, 1.0, np.abs(lam))
     per_root = np.where(layout.rate[None, :] & ~neutral[:, None], 1.0 / magnitude[:, None],
                         1.0)
-    return per_root * (fixed * layout.unit_factor)[None, :]
+    return per_root * (fixed * layout.unit_factor[None, :])
 
 
 def _contents(scaled: np.ndarray, layout: _Layout, neutral: np.ndarray
@@ -381,24 +383,83 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
     a = _check(A, states)
     names, mapping, units, v0 = _variables(a, states, dict(units or {}), reference_speed,
                                            attitude, motion)
+    return _classify(a[None], mapping[None], np.array([v0]), states, names, units,
+                     zero_tol)[0]
+
+
+def modes_of_many(models: Sequence[Any], zero_tol: float = ZERO_TOL) -> list[list[Mode]]:
+    """The classified modes of many linear models at once, as :func:`modes_of` names them.
+
+    Models with the same states, units and kind of motion map (a sweep's) are
+    classified together: one stacked eigen-decomposition, spectral norms and
+    vectorised naming arithmetic for all their points; the names and numbers are
+    those of :func:`modes_of` for each model alone.
+
+    Parameters
+    ----------
+    models : :class:`symfd.linearize.LinearModel` objects (or any with ``A``,
+        ``states``, ``units``, ``motion``, ``reference_speed`` and ``x0``)
+    zero_tol : |lambda| <= zero_tol * ||A||_2 is a neutral root
+
+    Returns
+    -------
+    list of list of Mode
+        Per model, its modes in the order of :func:`modes_of`.
+    """
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    prepared = []
+    for i, lm in enumerate(models):
+        states, units, motion = list(lm.states), dict(lm.units), getattr(lm, "motion", None)
+        a = _check(lm.A, states)
+        attitude = None if motion is not None else (lm.x0.get("phi", 0.0),
+                                                    lm.x0.get("theta", 0.0))
+        speed = None if motion is not None else lm.reference_speed
+        names, mapping, var_units, v0 = _variables(a, states, units, speed, attitude, motion)
+        prepared.append((a, mapping, v0))
+        key = (tuple(states), tuple(names), tuple(sorted(var_units.items())))
+        groups.setdefault(key, []).append(i)
+    out: list[list[Mode]] = [[] for _ in models]
+    for (states, names, units), members in groups.items():
+        a, mapping, v0 = (np.array([prepared[i][k] for i in members]) for k in range(3))
+        for i, modes in zip(members, _classify(a, mapping, v0, states, list(names),
+                                               dict(units), zero_tol), strict=True):
+            out[i] = modes
+    return out
+
+
+def _classify(a: np.ndarray, mapping: np.ndarray, v0: np.ndarray, states: Sequence[str],
+              names: Sequence[str], units: dict[str, str], zero_tol: float
+              ) -> list[list[Mode]]:
+    """The named modes of a stack of state matrices ``a`` (points x n x n) with the maps
+    ``mapping`` (points x variables x n) to the variables ``names`` and their V0 ``v0``."""
     if not zero_tol >= 0:
         raise ModelError(f"zero_tol = {zero_tol!r}: expected a non-negative tolerance")
+    if not a.shape[1]:
+        return [[] for _ in range(a.shape[0])]
     a_norm, map_norm = _norm2(a), _norm2(mapping)
-    lam, vecs, pair = _roots(a)
-    neutral = np.abs(lam) <= zero_tol * a_norm
-    vecs = _refined(a, lam, vecs, neutral, a_norm)
-    images = (mapping @ vecs).T  # one row per root
-    moves = _norms(images, 1) > UNSEEN_TOL * map_norm * _norms(vecs, 0)
-    images = images * moves[:, None]  # no motion: moves only what the map does not see
+    lam, vecs, pair, valid = _roots(a)
+    neutral = np.abs(lam) <= zero_tol * a_norm[:, None]
+    vecs = _refined(a, lam, vecs, valid & ~neutral, a_norm)
+    images = mapping @ vecs  # points x variables x roots
+    moves = _norms(images, 1) > UNSEEN_TOL * map_norm[:, None] * _norms(vecs, 1)
+    images = images * moves[:, None, :]  # no motion: moves only what the map does not see
+    point = np.nonzero(valid)[0]
+    lam, pair, neutral = lam[valid], pair[valid], neutral[valid]
+    images, vecs = images.transpose(0, 2, 1)[valid], vecs.transpose(0, 2, 1)[valid]
     layout = _layout(tuple(names), tuple(sorted(units.items())))
-    scales = _scales(layout, lam, v0, neutral)
+    scales = _scales(layout, lam, v0[point], neutral)
     modes = _modes(lam, pair, images, scales, names, layout, neutral)
-    own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping), states,
+    bounds = np.cumsum(np.count_nonzero(valid, axis=1)).tolist()
+    per_point = [modes[start:end] for start, end in zip([0, *bounds[:-1]], bounds,
+                                                        strict=True)]
+    for point_modes in per_point:
+        _name_modes(point_modes)
+    own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping)[point],
                   neutral)
-    _name_modes(modes)
-    for i, state in own.items():  # an engine or actuator mode: named by its state
+    for i in np.flatnonzero(own >= 0).tolist():  # an engine or actuator mode: its state
+        state = states[own[i]]
         modes[i].name, modes[i].dominant_states = state, [state]
-    return modes
+    return per_point
 
 
 def _norms(m: np.ndarray, axis: int) -> np.ndarray:
@@ -407,31 +468,32 @@ def _norms(m: np.ndarray, axis: int) -> np.ndarray:
     return np.sqrt(np.add.reduce((m.conj() * m).real, axis=axis))
 
 
-def _norm2(m: np.ndarray) -> float:
-    """The spectral norm (largest singular value), 0 for an empty matrix."""
-    return float(np.linalg.svd(m, compute_uv=False)[0]) if m.size else 0.0
+def _norm2(m: np.ndarray) -> np.ndarray:
+    """The spectral norms (largest singular values) of a stack of matrices, 0 for empty
+    ones."""
+    if not m.size:
+        return np.zeros(m.shape[0])
+    return np.linalg.svd(m, compute_uv=False)[:, 0]
 
 
-def _own_states(states: Sequence[str], mapping: np.ndarray) -> list[int]:
-    """States that move no motion variable and are not positions (engine, actuators)."""
-    if mapping.shape[1] != len(states):
-        return []
-    moved: list[bool] = np.any(mapping, axis=0).tolist()
-    return [i for i, s in enumerate(states) if s not in POSITION_STATES and not moved[i]]
+def _own_states(states: Sequence[str], mapping: np.ndarray) -> np.ndarray:
+    """Per point (rows), the states that move no motion variable and are not positions
+    (engine, actuators)."""
+    position = np.array([s in POSITION_STATES for s in states], dtype=bool)
+    return ~np.any(mapping, axis=1) & ~position[None, :]
 
 
-def _owners(vecs: np.ndarray, motion: np.ndarray, unseen: Sequence[int],
-            states: Sequence[str], neutral: np.ndarray) -> dict[int, str]:
-    """Root index -> the own state (see :func:`_own_states`) that dominates its mode, where
-    one does: its magnitude (per unit of its own) exceeds every scaled motion variable's
-    (``motion``: the scaled magnitudes, one row per root)."""
-    if not unseen:
-        return {}
-    own = np.abs(vecs[list(unseen)])  # own states x roots
-    top = np.argmax(own, axis=0)
-    largest = own[top, np.arange(own.shape[1])]
-    return {i: states[unseen[top[i]]] for i in range(len(neutral))
-            if not neutral[i] and largest[i] > np.max(motion[i], initial=0.0)}
+def _owners(vecs: np.ndarray, motion: np.ndarray, own: np.ndarray, neutral: np.ndarray
+            ) -> np.ndarray:
+    """Per root, the index of the own state (see :func:`_own_states`; ``own``: per root,
+    those of its point) that dominates its mode, -1 where none does: its magnitude (per
+    unit of its own) exceeds every scaled motion variable's (``motion``: the scaled
+    magnitudes, one row per root; ``vecs``: the eigenvectors, one row per root)."""
+    magnitude = np.where(own, np.abs(vecs), -1.0)
+    top = np.argmax(magnitude, axis=1)
+    largest = magnitude[np.arange(len(top)), top]
+    owned = ~neutral & (largest > np.max(motion, axis=1, initial=0.0))
+    return np.where(owned, top, -1)
 
 
 def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
@@ -454,43 +516,50 @@ def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
     return names, mapping, units, v0
 
 
-def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Roots (a pair as its upper root), their eigenvectors (columns) and which are pairs,
-    fastest first."""
+def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per point of the stack ``a``: its roots (a pair as its upper root) fastest first,
+    their eigenvectors (columns), which are pairs and which entries are roots (a point
+    with pairs has fewer roots than states; its rows end in padding)."""
     lam, vecs = np.linalg.eig(a)
-    values = lam.tolist()
-    scale = max(1.0, max(map(abs, values), default=0.0))
-    distance = np.abs(lam[None, :] - np.conj(lam)[:, None]).tolist()  # |lam_j - conj(lam_i)|
-    keep, pair = [], []
-    unused = [True] * len(values)
-    for i in np.argsort(-np.abs(lam)).tolist():
-        if not unused[i]:
-            continue
-        unused[i] = False
-        j = _conjugate(distance[i], unused, abs(values[i])) \
-            if abs(values[i].imag) > 1e-12 * scale else None
-        if j is not None:
-            unused[j] = False
-        keep.append(i)
-        pair.append(j is not None)
-    idx = np.array(keep, dtype=int)
-    lower = lam[idx].imag < 0
-    roots, vectors = lam[idx], vecs[:, idx]
+    size = np.abs(lam)
+    scale = np.maximum(1.0, np.max(size, axis=1))
+    complex_root = np.abs(lam.imag) > 1e-12 * scale[:, None]
+    distance = np.abs(lam[:, None, :] - np.conj(lam)[:, :, None])  # |lam_j - conj(lam_i)|
+    points = np.arange(lam.shape[0])
+    unused = np.ones(lam.shape, dtype=bool)
+    keep = np.zeros(lam.shape, dtype=int)
+    pair = np.zeros(lam.shape, dtype=bool)
+    count = np.zeros(lam.shape[0], dtype=int)
+    for i in np.argsort(-size, axis=1).T:  # the next fastest root of every point
+        new = unused[points, i]
+        unused[points, i] = False
+        gap = np.where(unused, distance[points, i], np.inf)
+        j = np.argmin(gap, axis=1)  # the nearest unused root to the conjugate, first of equals
+        paired = new & complex_root[points, i] & (
+            gap[points, j] < 1e-6 * np.maximum(1.0, size[points, i]))
+        unused[points[paired], j[paired]] = False
+        keep[points[new], count[new]] = i[new]
+        pair[points[new], count[new]] = paired[new]
+        count += new
+    roots = np.take_along_axis(lam, keep, axis=1)
+    vectors = np.take_along_axis(vecs, keep[:, None, :], axis=2)
+    lower = roots.imag < 0
     return (np.where(lower, np.conj(roots), roots),
-            np.where(lower[None, :], np.conj(vectors), vectors), np.array(pair, dtype=bool))
+            np.where(lower[:, None, :], np.conj(vectors), vectors), pair,
+            np.arange(lam.shape[1])[None, :] < count[:, None])
 
 
-def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, neutral: np.ndarray,
-             a_norm: float) -> np.ndarray:
-    """``vecs`` with those of non-neutral roots whose residual exceeds
+def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, moving: np.ndarray,
+             a_norm: np.ndarray) -> np.ndarray:
+    """``vecs`` (per point, columns) with those of ``moving`` roots whose residual exceeds
     :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of ``A - lam I``."""
-    residual = _norms(a @ vecs - vecs * lam[None, :], 0) / _norms(vecs, 0)
-    bad = np.flatnonzero(~neutral & (residual > EIGENVECTOR_TOL * a_norm))
-    if bad.size == 0:
+    residual = _norms(a @ vecs - vecs * lam[:, None, :], 1) / _norms(vecs, 1)
+    bad = np.argwhere(moving & (residual > EIGENVECTOR_TOL * a_norm[:, None]))
+    if not bad.size:
         return vecs
     out = vecs.copy()
-    for i in bad:
-        out[:, i] = _null_vector(a, complex(lam[i]), vecs[:, i])
+    for p, i in bad.tolist():
+        out[p, :, i] = _null_vector(a[p], complex(lam[p, i]), vecs[p, :, i])
     return out
 
 
@@ -508,16 +577,6 @@ def _null_vector(a: np.ndarray, lam: complex, vec: np.ndarray) -> np.ndarray:
 
 def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
     return float(np.linalg.norm(a @ vec - lam * vec) / np.linalg.norm(vec))
-
-
-def _conjugate(distance: list[float], unused: list[bool], size: float) -> int | None:
-    """The unused root nearest to the conjugate of a root of magnitude ``size``
-    (``distance[j]``: from root j to that conjugate; the first of equals), if near enough."""
-    best, dist = None, math.inf
-    for j, d in enumerate(distance):
-        if unused[j] and d < dist:
-            best, dist = j, d
-    return best if dist < 1e-6 * max(1.0, size) else None
 
 
 def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.ndarray,
