@@ -35,7 +35,7 @@ _LOADED: dict[str, ca.Function] = {}
 """Libraries loaded in this process, by file name."""
 COMPILE_TIMEOUT_S = 120.0
 COMPILE_AFTER = 20
-"""Numeric calls of a :class:`BufferedFunction` after which it is compiled (if not cached)."""
+"""Points evaluated by a :class:`BufferedFunction` after which it is compiled (if not cached)."""
 _GENERATED_CLASSES = ("SXFunction", "MXFunction")
 """Function classes whose generated C compiles (solvers and rootfinders may not)."""
 
@@ -170,9 +170,11 @@ class BufferedFunction:
         for i, r in enumerate(self._res):
             self._buffer.set_res(i, r.data)
 
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        self._calls += 1
-        if self._calls == COMPILE_AFTER and self._hash is not None:
+    def __call__(self, *args: np.ndarray, points: int = 1) -> list[np.ndarray]:
+        """The results of one call; ``points``: how many operating points the call
+        evaluates (a ``map``-ped Function's width), counted towards :data:`COMPILE_AFTER`."""
+        before, self._calls = self._calls, self._calls + points
+        if before < COMPILE_AFTER <= self._calls and self._hash is not None:
             self._bind(compiled(self.fun, self._hash))
         for dst, src in zip(self._args, args, strict=True):
             dst[:] = src

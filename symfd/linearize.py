@@ -135,8 +135,71 @@ def linearize(model: Model, point: Any, u: Any = None, p: Any = None,
     names = _output_names(model, outputs)
     fun = _buffered(model, ("linear_point", tuple(names)),
                     lambda: _point_function(model, tuple(names)))
-    y, *matrices = (m.reshape(shape, order="F") for m, shape in zip(
-        fun(x, u, p), _shapes(fun.fun), strict=True))
+    values = [m.reshape(shape, order="F") for m, shape in zip(
+        fun(x, u, p), _shapes(fun.fun), strict=True)]
+    return _linear_model(model, names, x, u, values)
+
+
+BATCH = 8
+"""Points per call of the batched linearization (:func:`linearize_many`): the
+point Function ``map``-ped over this many points, one compiled library per model."""
+
+
+def linearize_many(model: Model, points: Sequence[Any],
+                   outputs: Sequence[str] | None = None) -> list[LinearModel]:
+    """The linear models of ``model`` at many trim results (a sweep's), as :func:`linearize`.
+
+    The point Function of :func:`linearize` ``map``-ped over :data:`BATCH` points
+    (``<model>_linear_points``, compiled C once hot, like :func:`linearize`'s) evaluates
+    the outputs, Jacobians and motion maps of :data:`BATCH` points per call; the
+    results are those of :func:`linearize` at each point.
+
+    Parameters
+    ----------
+    model : the model
+    points : trim results (anything with ``x``, ``u`` and ``p``)
+    outputs : the rows of C and D (as in :func:`linearize`)
+    """
+    names = _output_names(model, outputs)
+    checked = []
+    for i, point in enumerate(points):
+        if not (hasattr(point, "x") and hasattr(point, "u")):
+            raise ModelError(f"point {i} is a {type(point).__name__}: expected a trim result "
+                             "(with x, u and p)")
+        checked.append(model.checked_point(point.x, point.u, getattr(point, "p", None)))
+    if not checked:
+        return []
+    fun = _buffered(model, ("linear_points", tuple(names)),
+                    lambda: _batch_function(model, tuple(names)))
+    shapes = [(rows, cols // BATCH) for rows, cols in _shapes(fun.fun)]
+    out = []
+    for start in range(0, len(checked), BATCH):
+        chunk = checked[start:start + BATCH]
+        padded = chunk + [chunk[-1]] * (BATCH - len(chunk))  # the map's fixed width
+        args = [np.concatenate([pt[k] for pt in padded]) for k in range(3)]
+        results = fun(*args, points=BATCH)
+        for i, (x, u, _) in enumerate(chunk):
+            values = [r.reshape(BATCH, cols, rows)[i].T for r, (rows, cols)
+                      in zip(results, shapes, strict=True)]
+            out.append(_linear_model(model, names, x, u, values))
+    return out
+
+
+def _batch_function(model: Model, names: tuple[str, ...]) -> ca.Function:
+    """``<model>_linear_points(x, u, p)``: :func:`_point_function` (dense) over
+    :data:`BATCH` points, their vectors the columns of x, u and p and their results
+    side by side."""
+    inner = _dense(_point_function(model, names))
+    mapped = inner.map(BATCH)
+    args = [ca.MX.sym(name, inner.size1_in(i), BATCH) for i, name in enumerate(inner.name_in())]
+    return ca.Function(f"{model.name}_linear_points", args, mapped.call(args),
+                       inner.name_in(), inner.name_out())
+
+
+def _linear_model(model: Model, names: list[str], x: np.ndarray, u: np.ndarray,
+                  values: Sequence[np.ndarray]) -> LinearModel:
+    """The :class:`LinearModel` of the point Function's results ``values`` at ``x``, ``u``."""
+    y, *matrices = values
     a, b, c, d = matrices[:4]
     y_all = dict(zip(model.outputs.names, y.ravel().tolist(), strict=True))
     motion = None if len(matrices) == 4 else MotionMap(

@@ -92,6 +92,8 @@ GROUPS = {
 }
 LONGITUDINAL_GROUPS = ("speed", "aoa", "pitch", "height")
 LATERAL_GROUPS = ("sideslip", "roll", "yaw")
+NAMING_GROUPS = (*LONGITUDINAL_GROUPS, *LATERAL_GROUPS)
+"""The groups whose shares name the modes (the columns of the naming arithmetic)."""
 LONGITUDINAL_NAMES = (*(n for g in LONGITUDINAL_GROUPS for n in GROUPS[g]), "V_N", "V_D")
 """Variables of the longitudinal motion: those of its groups and the NED velocity in the
 plane of symmetry of level flight (V_N, V_D); the one list (linearize reads it)."""
@@ -318,19 +320,22 @@ def _scales(layout: _Layout, lam: np.ndarray, reference_speed: np.ndarray,
 
 
 def _contents(scaled: np.ndarray, layout: _Layout, neutral: np.ndarray
-              ) -> list[dict[str, float]]:
+              ) -> tuple[list[dict[str, float]], np.ndarray]:
     """Share of each row's dimensionless eigenvector (``scaled``, magnitudes) in each group
     (sums to 1), the groups in the order of the variables; positions only for neutral
-    roots (the others drift along)."""
+    roots (the others drift along). Also, as an array (rows x :data:`NAMING_GROUPS`,
+    0 for a group without variables), the shares among the moving groups."""
     sums = scaled**2 @ layout.members
-    moving = sums[:, layout.moving_groups]
     tables = []
-    for part in (moving, sums):
+    for part in (sums[:, layout.moving_groups], sums):
         total = part.sum(axis=1, keepdims=True)
-        tables.append(np.divide(part, total, out=part.copy(), where=total > 0).tolist())
+        tables.append(np.divide(part, total, out=part.copy(), where=total > 0))
     keys = ([layout.groups[c] for c in layout.moving_groups.tolist()], list(layout.groups))
-    return [dict(zip(keys[still], tables[still][i], strict=True))
-            for i, still in enumerate(neutral.tolist())]
+    moving = [keys[0].index(g) if g in keys[0] else -1 for g in NAMING_GROUPS]
+    shares = np.where(np.array(moving) >= 0, tables[0][:, moving], 0.0)
+    lists = [t.tolist() for t in tables]
+    return [dict(zip(keys[still], lists[still][i], strict=True))
+            for i, still in enumerate(neutral.tolist())], shares
 
 
 def _reference_speed(a: np.ndarray, states: Sequence[str], units: dict[str, str]) -> float:
@@ -439,8 +444,9 @@ def _classify(a: np.ndarray, mapping: np.ndarray, v0: np.ndarray, states: Sequen
     a_norm, map_norm = _norm2(a), _norm2(mapping)
     lam, vecs, pair, valid = _roots(a)
     neutral = np.abs(lam) <= zero_tol * a_norm[:, None]
-    vecs = _refined(a, lam, vecs, valid & ~neutral, a_norm)
-    images = mapping @ vecs  # points x variables x roots
+    count = np.count_nonzero(valid, axis=1)
+    vecs = _refined(a, lam, vecs, valid & ~neutral, a_norm, count)
+    images = _products(mapping, vecs, count)  # points x variables x roots
     moves = _norms(images, 1) > UNSEEN_TOL * map_norm[:, None] * _norms(vecs, 1)
     images = images * moves[:, None, :]  # no motion: moves only what the map does not see
     point = np.nonzero(valid)[0]
@@ -448,24 +454,32 @@ def _classify(a: np.ndarray, mapping: np.ndarray, v0: np.ndarray, states: Sequen
     images, vecs = images.transpose(0, 2, 1)[valid], vecs.transpose(0, 2, 1)[valid]
     layout = _layout(tuple(names), tuple(sorted(units.items())))
     scales = _scales(layout, lam, v0[point], neutral)
-    modes = _modes(lam, pair, images, scales, names, layout, neutral)
-    bounds = np.cumsum(np.count_nonzero(valid, axis=1)).tolist()
-    per_point = [modes[start:end] for start, end in zip([0, *bounds[:-1]], bounds,
-                                                        strict=True)]
-    for point_modes in per_point:
-        _name_modes(point_modes)
+    contents, shares = _contents(np.abs(images) * scales, layout, neutral)
+    mode_names = _names(point, lam, pair, neutral, shares)
     own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping)[point],
                   neutral)
     for i in np.flatnonzero(own >= 0).tolist():  # an engine or actuator mode: its state
-        state = states[own[i]]
-        modes[i].name, modes[i].dominant_states = state, [state]
-    return per_point
+        mode_names[i] = states[own[i]]
+    modes = _modes(lam, pair, images, scales, names, layout, neutral, contents, mode_names,
+                   own >= 0)
+    bounds = np.cumsum(count).tolist()
+    return [modes[start:end] for start, end in zip([0, *bounds[:-1]], bounds, strict=True)]
 
 
 def _norms(m: np.ndarray, axis: int) -> np.ndarray:
     """Euclidean norms of the rows (``axis`` 1) or columns (0) of a complex matrix (what
     ``np.linalg.norm(m, axis=axis)`` computes, without its dispatch)."""
     return np.sqrt(np.add.reduce((m.conj() * m).real, axis=axis))
+
+
+def _products(m: np.ndarray, v: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``m[i] @ v[i]`` for every point ``i``, over its ``count[i]`` roots (columns; zeros
+    beyond), each a plain matrix product: a stacked or padded product rounds otherwise,
+    so that a point's figures would depend on the points beside it."""
+    out = np.zeros((m.shape[0], m.shape[1], v.shape[2]), dtype=complex)
+    for i, k in enumerate(count.tolist()):
+        out[i, :, :k] = m[i] @ v[i, :, :k]
+    return out
 
 
 def _norm2(m: np.ndarray) -> np.ndarray:
@@ -550,10 +564,11 @@ def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
 
 
 def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, moving: np.ndarray,
-             a_norm: np.ndarray) -> np.ndarray:
-    """``vecs`` (per point, columns) with those of ``moving`` roots whose residual exceeds
-    :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of ``A - lam I``."""
-    residual = _norms(a @ vecs - vecs * lam[:, None, :], 1) / _norms(vecs, 1)
+             a_norm: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``vecs`` (per point, columns; ``count`` roots) with those of ``moving`` roots whose
+    residual exceeds :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of
+    ``A - lam I``."""
+    residual = _norms(_products(a, vecs, count) - vecs * lam[:, None, :], 1) / _norms(vecs, 1)
     bad = np.argwhere(moving & (residual > EIGENVECTOR_TOL * a_norm[:, None]))
     if not bad.size:
         return vecs
@@ -580,14 +595,14 @@ def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
 
 
 def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.ndarray,
-           names: Sequence[str], layout: _Layout, neutral: np.ndarray) -> list[Mode]:
-    """The (still unnamed) modes of the roots ``lam`` from their eigenvectors' images
-    (rows) and the variables' ``scales`` (rows), all roots at once."""
-    if not lam.size:
-        return []
+           names: Sequence[str], layout: _Layout, neutral: np.ndarray,
+           contents: list[dict[str, float]], mode_names: list[str], owned: np.ndarray
+           ) -> list[Mode]:
+    """The modes of the roots ``lam`` from their eigenvectors' images (rows), the
+    variables' ``scales`` (rows), their ``contents`` and names, all roots at once; an
+    ``owned`` root's dominant state is its name."""
     dimensionless = images * scales
     size = np.abs(dimensionless)
-    contents = _contents(np.abs(images) * scales, layout, neutral)
     mags = np.where(layout.drifting[None, :] & ~neutral[:, None], 0.0, size)  # x, y drift
     rows = np.arange(len(lam))
     k = np.argmax(size, axis=1)
@@ -601,24 +616,27 @@ def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.nda
     norms = _norms(relative, 1)
     norms[unseen] = 1.0
     vectors = relative / norms[:, None]
-    magnitude, phase = np.abs(normalised).tolist(), np.angle(normalised).tolist()
+    size = np.abs(normalised)
+    # an exact zero has no phase: 0, not the pi of a zero's sign left by round-off
+    magnitude, phase = size.tolist(), np.where(size > 0, np.angle(normalised), 0.0).tolist()
     top = np.max(mags, axis=1, initial=0.0)
     dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
-    return [_mode(root, paired, still,
+    return [_mode(root, paired, still, mode_names[i],
                   dict(zip(names, zip(magnitude[i], phase[i], strict=True), strict=True)),
+                  [mode_names[i]] if mine else
                   [s for s, d in zip(names, dominant[i], strict=True) if d], contents[i],
                   vectors[i])
-            for i, (root, paired, still) in enumerate(zip(lam.tolist(), pair.tolist(),
-                                                          neutral.tolist(), strict=True))]
+            for i, (root, paired, still, mine) in enumerate(zip(
+                lam.tolist(), pair.tolist(), neutral.tolist(), owned.tolist(), strict=True))]
 
 
-def _mode(lam: complex, pair: bool, neutral: bool, shape: dict[str, tuple[float, float]],
-          dominant: list[str], content: dict[str, float], vector: np.ndarray) -> Mode:
+def _mode(lam: complex, pair: bool, neutral: bool, name: str,
+          shape: dict[str, tuple[float, float]], dominant: list[str],
+          content: dict[str, float], vector: np.ndarray) -> Mode:
     wn = abs(lam)
     moving = not neutral
     return Mode(
-        name="neutral" if neutral else "",
-        eigenvalues=(lam, lam.conjugate()) if pair else (lam,),
+        name=name, eigenvalues=(lam, lam.conjugate()) if pair else (lam,),
         natural_frequency=wn, damping_ratio=float(-lam.real / wn) if moving else math.nan,
         period=float(2 * math.pi / lam.imag) if pair and moving else None,
         time_constant=float(1.0 / abs(lam.real)) if moving and not pair else None,
@@ -628,86 +646,69 @@ def _mode(lam: complex, pair: bool, neutral: bool, shape: dict[str, tuple[float,
         content=content, vector=vector)
 
 
-def _share(mode: Mode, *groups: str) -> float:
-    content = mode.content
-    return sum([content.get(g, 0.0) for g in groups])
+def _names(point: np.ndarray, lam: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
+           shares: np.ndarray) -> list[str]:
+    """The names of the roots ``lam`` of the points ``point`` from their ``shares`` of
+    :data:`NAMING_GROUPS` (rows): by family, then by the family's structure at each
+    point (see the module docstring)."""
+    speed, aoa, pitch, height, sideslip, roll, yaw = shares.T
+    lon, lat = speed + aoa + pitch + height, sideslip + roll + yaw
+    other = lon + lat < 0.5  # not an aircraft's states: name the kind of motion only
+    coupled = ~other & (np.minimum(lon, lat) > 0.25 * np.maximum(lon, lat))
+    moving = ~neutral & ~other & ~coupled
+    longitudinal, lateral = moving & (lon >= lat), moving & (lon < lat)
+    out = np.where(neutral, "neutral", np.where(
+        other, np.where(pair, "oscillation", "aperiodic"), "coupled")).astype(object)
+    _name_longitudinal(out, point, lam, pair, longitudinal, shares, lat)
+    _name_lateral(out, point, lam, pair, lateral, shares, lat)
+    return out.tolist()
 
 
-def _family(mode: Mode) -> str:
-    lon, lat = _share(mode, *LONGITUDINAL_GROUPS), _share(mode, *LATERAL_GROUPS)
-    if lon + lat < 0.5:  # not an aircraft's states: name the kind of motion only
-        return "other"
-    if min(lon, lat) > 0.25 * max(lon, lat):
-        return "coupled"
-    return "longitudinal" if lon >= lat else "lateral"
+def _ranks(point: np.ndarray, key: np.ndarray, members: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """For the ``members`` (indices), their rank at their point by ascending ``key``
+    (ties in index order) and how many members their point has."""
+    order = np.lexsort((key[members], point[members]))  # stable
+    at = point[members][order]
+    rank = np.empty(members.size, dtype=int)
+    rank[order] = np.arange(members.size) - np.searchsorted(at, at, side="left")
+    count = np.bincount(point[members], minlength=int(point.max(initial=0)) + 1)
+    return rank, count[point[members]]
 
 
-def _name_modes(modes: Sequence[Mode]) -> None:
-    """Name the non-neutral modes by family, then by the family's structure."""
-    families: dict[str, list[Mode]] = {"longitudinal": [], "lateral": []}
-    for m in modes:
-        if m.name == "neutral":
-            continue
-        family = _family(m)
-        if family == "other":
-            m.name = "oscillation" if m.oscillatory else "aperiodic"
-        elif family == "coupled":
-            m.name = "coupled"
-        else:
-            families[family].append(m)
-    _name_longitudinal(families["longitudinal"])
-    _name_lateral(families["lateral"])
+def _name_longitudinal(out: np.ndarray, point: np.ndarray, lam: np.ndarray, pair: np.ndarray,
+                       family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
+    speed, aoa, pitch, height = shares[:, :4].T
+    pairs = np.flatnonzero(family & pair)
+    out[pairs] = np.where(aoa[pairs] >= speed[pairs], "short_period", "phugoid")
+    rank, count = _ranks(point, -np.abs(lam), pairs)
+    textbook = count >= 2  # the textbook pair of oscillations: the faster is the short period
+    out[pairs[textbook & (rank == 0)]] = "short_period"
+    out[pairs[textbook & (rank == count - 1)]] = "phugoid"
+    reals = np.flatnonzero(family & ~pair)
+    turn = (aoa < 0.05) & (lat >= 0.1)  # attitude without angle of attack: a turn's slow modes
+    out[reals] = np.where(height[reals] >= 0.2, "height", np.where(
+        turn[reals], "coupled", np.where(aoa[reals] + pitch[reals] >= speed[reals],
+                                         "short_period_split", "speed")))
 
 
-def _by_speed(modes: Sequence[Mode]) -> list[Mode]:
-    return sorted(modes, key=lambda m: -m.natural_frequency)
-
-
-def _name_longitudinal(modes: Sequence[Mode]) -> None:
-    pairs = _by_speed([m for m in modes if m.oscillatory])
-    for m in pairs:
-        m.name = "short_period" if _share(m, "aoa") >= _share(m, "speed") else "phugoid"
-    if len(pairs) >= 2:  # the textbook pair of oscillations: the faster is the short period
-        pairs[0].name, pairs[-1].name = "short_period", "phugoid"
-    for m in modes:
-        if m.oscillatory:
-            continue
-        if _share(m, "height") >= 0.2:
-            m.name = "height"
-        elif _share(m, "aoa") < 0.05 and _share(m, *LATERAL_GROUPS) >= 0.1:
-            m.name = "coupled"  # attitude without angle of attack: a turn's slow modes
-        elif _share(m, "aoa", "pitch") >= _share(m, "speed"):
-            m.name = "short_period_split"
-        else:
-            m.name = "speed"
-
-
-def _sideslip_led(mode: Mode) -> bool:
-    return _share(mode, "sideslip") >= 0.1 * max(_share(mode, "roll"), _share(mode, "yaw"))
-
-
-def _name_lateral(modes: Sequence[Mode]) -> None:
-    reals = [m for m in modes if not m.oscillatory]
-    for m in reals:
-        if _sideslip_led(m):
-            m.name = "dutch_roll_split"
-    roll_spiral = _by_speed([m for m in reals if not _sideslip_led(m)])
-    if len(roll_spiral) == 1:
-        m = roll_spiral[0]
-        m.name = "roll" if _share(m, "roll") >= _share(m, "yaw") else "spiral"
-    elif roll_spiral:
-        roll_spiral[0].name, roll_spiral[1].name = "roll", "spiral"
-        for m in roll_spiral[2:]:
-            m.name = "heading"
-    pairs = sorted((m for m in modes if m.oscillatory),
-                   key=lambda m: -_share(m, "sideslip") / _share(m, *LATERAL_GROUPS))
-    for m in pairs:
-        m.name = "roll_spiral"
-    if not pairs:
-        return
-    structural = len(pairs) >= 2 or len(roll_spiral) >= 2
-    if structural or _share(pairs[0], "sideslip") >= 0.01 * _share(pairs[0], "roll"):
-        pairs[0].name = "dutch_roll"
+def _name_lateral(out: np.ndarray, point: np.ndarray, lam: np.ndarray, pair: np.ndarray,
+                  family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
+    sideslip, roll, yaw = shares[:, 4:].T
+    led = sideslip >= 0.1 * np.maximum(roll, yaw)
+    out[family & ~pair & led] = "dutch_roll_split"
+    reals = np.flatnonzero(family & ~pair & ~led)
+    rank, count = _ranks(point, -np.abs(lam), reals)
+    lone = np.where(roll[reals] >= yaw[reals], "roll", "spiral")
+    out[reals] = np.where(count == 1, lone, np.where(rank == 0, "roll", np.where(
+        rank == 1, "spiral", "heading")))
+    roll_spiral = np.bincount(point[reals], minlength=int(point.max(initial=0)) + 1)
+    pairs = np.flatnonzero(family & pair)
+    out[pairs] = "roll_spiral"
+    rank, count = _ranks(point, -(sideslip / np.where(lat > 0, lat, 1.0)), pairs)
+    first = pairs[rank == 0]
+    structural = (count[rank == 0] >= 2) | (roll_spiral[point[first]] >= 2)
+    out[first[structural | (sideslip[first] >= 0.01 * roll[first])]] = "dutch_roll"
 
 
 def modes_of(lm: Any) -> list[Mode]:
