@@ -70,8 +70,9 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from itertools import compress
 from typing import Any
 
 import numpy as np
@@ -106,6 +107,7 @@ ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 LENGTH_UNITS = {"m": 1.0, "m/s": 1.0, "ft": 0.3048, "ft/s": 0.3048}
 ZERO_TOL = 1e-7  # relative to ||A||_2; about 7 sqrt(eps), see the module docstring
 UNSEEN_TOL = math.sqrt(np.finfo(float).eps)  # |M v| / (||M|| |v|) below: round-off only
+LN2 = math.log(2)
 EIGENVECTOR_TOL = 1e-12  # |A v - lam v| / |v| below this times ||A||: no SVD refinement
 MOTION_VARIABLES = (
     Variable("V", "m/s", "airspeed perturbation"),
@@ -207,7 +209,7 @@ class Mode:
     time_to_half: float | None
     time_to_double: float | None
     stable: bool | None
-    shape: dict[str, tuple[float, float]]
+    shape: Mapping[str, tuple[float, float]]
     dominant_states: list[str]
     content: dict[str, float] = field(default_factory=dict)
     vector: np.ndarray | None = field(default=None, repr=False)
@@ -455,13 +457,14 @@ def _classify(a: np.ndarray, mapping: np.ndarray, v0: np.ndarray, states: Sequen
     layout = _layout(tuple(names), tuple(sorted(units.items())))
     scales = _scales(layout, lam, v0[point], neutral)
     contents, shares = _contents(np.abs(images) * scales, layout, neutral)
-    mode_names = _names(point, lam, pair, neutral, shares)
+    wn = np.array([abs(root) for root in lam.tolist()])  # Python's |z|: numpy's differs in ulps
+    mode_names = _names(point, wn, pair, neutral, shares)
     own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping)[point],
                   neutral)
     for i in np.flatnonzero(own >= 0).tolist():  # an engine or actuator mode: its state
         mode_names[i] = states[own[i]]
-    modes = _modes(lam, pair, images, scales, names, layout, neutral, contents, mode_names,
-                   own >= 0)
+    modes = _modes(lam, wn, pair, images, scales, names, layout, neutral, contents,
+                   mode_names, own >= 0)
     bounds = np.cumsum(count).tolist()
     return [modes[start:end] for start, end in zip([0, *bounds[:-1]], bounds, strict=True)]
 
@@ -594,11 +597,13 @@ def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
     return float(np.linalg.norm(a @ vec - lam * vec) / np.linalg.norm(vec))
 
 
-def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.ndarray,
+def _modes(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, images: np.ndarray,
+           scales: np.ndarray,
            names: Sequence[str], layout: _Layout, neutral: np.ndarray,
            contents: list[dict[str, float]], mode_names: list[str], owned: np.ndarray
            ) -> list[Mode]:
-    """The modes of the roots ``lam`` from their eigenvectors' images (rows), the
+    """The modes of the roots ``lam`` (magnitudes ``wn``) from their eigenvectors' images
+    (rows), the
     variables' ``scales`` (rows), their ``contents`` and names, all roots at once; an
     ``owned`` root's dominant state is its name."""
     dimensionless = images * scales
@@ -618,37 +623,77 @@ def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.nda
     vectors = relative / norms[:, None]
     size = np.abs(normalised)
     # an exact zero has no phase: 0, not the pi of a zero's sign left by round-off
-    magnitude, phase = size.tolist(), np.where(size > 0, np.angle(normalised), 0.0).tolist()
+    shapes = _ShapeTable(tuple(names), size, np.where(size > 0, np.angle(normalised), 0.0))
     top = np.max(mags, axis=1, initial=0.0)
     dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
-    return [_mode(root, paired, still, mode_names[i],
-                  dict(zip(names, zip(magnitude[i], phase[i], strict=True), strict=True)),
-                  [mode_names[i]] if mine else
-                  [s for s, d in zip(names, dominant[i], strict=True) if d], contents[i],
-                  vectors[i])
-            for i, (root, paired, still, mine) in enumerate(zip(
-                lam.tolist(), pair.tolist(), neutral.tolist(), owned.tolist(), strict=True))]
+    figures = _figures(lam, wn, pair, neutral)
+    return [Mode(mode_names[i], root, *fig, ModeShape(shapes, i),
+                 [mode_names[i]] if mine else list(compress(names, dominant[i])),
+                 contents[i], vectors[i])
+            for i, (root, fig, mine) in enumerate(zip(_eigenvalues(lam, pair), figures,
+                                                      owned.tolist(), strict=True))]
 
 
-def _mode(lam: complex, pair: bool, neutral: bool, name: str,
-          shape: dict[str, tuple[float, float]], dominant: list[str],
-          content: dict[str, float], vector: np.ndarray) -> Mode:
-    wn = abs(lam)
-    moving = not neutral
-    return Mode(
-        name=name, eigenvalues=(lam, lam.conjugate()) if pair else (lam,),
-        natural_frequency=wn, damping_ratio=float(-lam.real / wn) if moving else math.nan,
-        period=float(2 * math.pi / lam.imag) if pair and moving else None,
-        time_constant=float(1.0 / abs(lam.real)) if moving and not pair else None,
-        time_to_half=float(math.log(2) / -lam.real) if lam.real < 0 and moving else None,
-        time_to_double=float(math.log(2) / lam.real) if lam.real > 0 and moving else None,
-        stable=bool(lam.real < 0) if moving else None, shape=shape, dominant_states=dominant,
-        content=content, vector=vector)
+def _eigenvalues(lam: np.ndarray, pair: np.ndarray) -> list[tuple[complex, ...]]:
+    """Per root, the root or the complex pair (upper first)."""
+    return [(root, root.conjugate()) if paired else (root,)
+            for root, paired in zip(lam.tolist(), pair.tolist(), strict=True)]
 
 
-def _names(point: np.ndarray, lam: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
+def _figures(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray
+             ) -> list[tuple[Any, ...]]:
+    """Per root (magnitudes ``wn``): omega_n, zeta, period, time constant, time to half
+    and to double, stable (see :class:`Mode`; None where a figure does not apply, zeta NaN
+    for a neutral root)."""
+    re, im = lam.real, lam.imag
+    moving = ~neutral
+    with np.errstate(divide="ignore", invalid="ignore"):
+        columns = [
+            (wn, None), (np.where(moving, -re / wn, math.nan), None),
+            (2 * math.pi / im, pair & moving), (1.0 / np.abs(re), moving & ~pair),
+            (LN2 / -re, (re < 0) & moving), (LN2 / re, (re > 0) & moving), (re < 0, moving)]
+        lists = [(v.tolist(), None if m is None else m.tolist()) for v, m in columns]
+    return [tuple(v[i] if m is None or m[i] else None for v, m in lists)
+            for i in range(len(lam))]
+
+
+class _ShapeTable:
+    """The shapes of many modes: variable names, magnitudes and phases (one row per mode)."""
+
+    __slots__ = ("index", "magnitude", "names", "phase")
+
+    def __init__(self, names: tuple[str, ...], magnitude: np.ndarray, phase: np.ndarray):
+        self.names, self.magnitude, self.phase = names, magnitude, phase
+        self.index = {n: j for j, n in enumerate(names)}
+
+
+class ModeShape(Mapping[str, tuple[float, float]]):
+    """A mode's shape, variable -> (magnitude, phase [rad]) (see :class:`Mode`): a
+    read-only mapping over one row of the shapes of all modes classified together."""
+
+    __slots__ = ("_row", "_table")
+
+    def __init__(self, table: _ShapeTable, row: int) -> None:
+        self._table, self._row = table, row
+
+    def __getitem__(self, name: str) -> tuple[float, float]:
+        j = self._table.index[name]
+        return (float(self._table.magnitude[self._row, j]),
+                float(self._table.phase[self._row, j]))
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._table.names)
+
+    def __len__(self) -> int:
+        return len(self._table.names)
+
+    def __repr__(self) -> str:
+        return repr(dict(self.items()))
+
+
+def _names(point: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
            shares: np.ndarray) -> list[str]:
-    """The names of the roots ``lam`` of the points ``point`` from their ``shares`` of
+    """The names of the roots (magnitudes ``wn``) of the points ``point`` from their ``shares`` of
     :data:`NAMING_GROUPS` (rows): by family, then by the family's structure at each
     point (see the module docstring)."""
     speed, aoa, pitch, height, sideslip, roll, yaw = shares.T
@@ -659,8 +704,8 @@ def _names(point: np.ndarray, lam: np.ndarray, pair: np.ndarray, neutral: np.nda
     longitudinal, lateral = moving & (lon >= lat), moving & (lon < lat)
     out = np.where(neutral, "neutral", np.where(
         other, np.where(pair, "oscillation", "aperiodic"), "coupled")).astype(object)
-    _name_longitudinal(out, point, lam, pair, longitudinal, shares, lat)
-    _name_lateral(out, point, lam, pair, lateral, shares, lat)
+    _name_longitudinal(out, point, wn, pair, longitudinal, shares, lat)
+    _name_lateral(out, point, wn, pair, lateral, shares, lat)
     return out.tolist()
 
 
@@ -676,12 +721,12 @@ def _ranks(point: np.ndarray, key: np.ndarray, members: np.ndarray
     return rank, count[point[members]]
 
 
-def _name_longitudinal(out: np.ndarray, point: np.ndarray, lam: np.ndarray, pair: np.ndarray,
+def _name_longitudinal(out: np.ndarray, point: np.ndarray, wn: np.ndarray, pair: np.ndarray,
                        family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
     speed, aoa, pitch, height = shares[:, :4].T
     pairs = np.flatnonzero(family & pair)
     out[pairs] = np.where(aoa[pairs] >= speed[pairs], "short_period", "phugoid")
-    rank, count = _ranks(point, -np.abs(lam), pairs)
+    rank, count = _ranks(point, -wn, pairs)
     textbook = count >= 2  # the textbook pair of oscillations: the faster is the short period
     out[pairs[textbook & (rank == 0)]] = "short_period"
     out[pairs[textbook & (rank == count - 1)]] = "phugoid"
@@ -692,13 +737,13 @@ def _name_longitudinal(out: np.ndarray, point: np.ndarray, lam: np.ndarray, pair
                                          "short_period_split", "speed")))
 
 
-def _name_lateral(out: np.ndarray, point: np.ndarray, lam: np.ndarray, pair: np.ndarray,
+def _name_lateral(out: np.ndarray, point: np.ndarray, wn: np.ndarray, pair: np.ndarray,
                   family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
     sideslip, roll, yaw = shares[:, 4:].T
     led = sideslip >= 0.1 * np.maximum(roll, yaw)
     out[family & ~pair & led] = "dutch_roll_split"
     reals = np.flatnonzero(family & ~pair & ~led)
-    rank, count = _ranks(point, -np.abs(lam), reals)
+    rank, count = _ranks(point, -wn, reals)
     lone = np.where(roll[reals] >= yaw[reals], "roll", "spiral")
     out[reals] = np.where(count == 1, lone, np.where(rank == 0, "roll", np.where(
         rank == 1, "spiral", "heading")))
