@@ -19,9 +19,9 @@ import numpy as np
 from scipy.linalg import expm
 
 from symfd.files import atomic_write_text
-from symfd.linearize import LinearModel, coupling, linearize, subsystem
+from symfd.linearize import LinearModel, coupling, linearize, linearize_many, subsystem
 from symfd.model import Model
-from symfd.modes import MODE_TABLE_HEADER, Mode, mode_table, modes_of, track_modes
+from symfd.modes import MODE_TABLE_HEADER, Mode, mode_table, modes_of, modes_of_many, track_modes
 from symfd.simulation import TimeSeries, simulate
 from symfd.tables import format_number, table
 from symfd.trim import TrimResult, TrimSpec, problem_for, trim
@@ -121,19 +121,18 @@ def speed_tracks(rep: ModeReport, factors: Sequence[float] = tuple(np.linspace(0
     spec = rep.trim.spec
     v_ref = rep.trim.outputs["airspeed"]
     problem = problem_for(rep.model, spec.with_condition(airspeed=v_ref))
-    speeds, mode_lists, guess = [], [], rep.trim
+    speeds, points, guess = [], [], rep.trim
     for f in factors:
         s = spec.with_condition(airspeed=float(f * v_ref))
         res = problem.solve(s, guess=guess, solver="auto", raise_on_failure=False)
         if not res.success:
             continue
         guess = res
-        lm = linearize(rep.model, res)
-        if rep.linear.states != lm.states:
-            lm = subsystem(lm, rep.linear.states)
+        points.append(res)
         speeds.append(float(f * v_ref))
-        mode_lists.append(modes_of(lm))
-    return speeds, track_modes(mode_lists, rep.linear.states)
+    models = [lm if rep.linear.states == lm.states else subsystem(lm, rep.linear.states)
+              for lm in linearize_many(rep.model, points)]
+    return speeds, track_modes(modes_of_many(models), rep.linear.states)
 
 
 def make_figures(rep: ModeReport, folder: Path, duration: float = 30.0) -> dict[str, Path]:

@@ -250,6 +250,7 @@ def run_chunk(study: Study, index: int) -> dict[str, list[Any]]:
     model = study_model(study)
     rows = []
     guess = None
+    trimmed: list[tuple[dict[str, Any], Any]] = []
     for point, values in study.chunk(index):
         row: dict[str, Any] = {"point": point, "chunk": index, **values}
         try:
@@ -271,24 +272,40 @@ def run_chunk(study: Study, index: int) -> dict[str, list[Any]]:
         row.update({f"output.{k}": v for k, v in result.outputs.items()})
         if result.success:
             guess = result
-            if study.modes or study.linearize:
-                row.update(_mode_columns(model, result, study.modes))
+            trimmed.append((row, result))
         rows.append(row)
+    if trimmed and (study.modes or study.linearize):
+        for (row, _), columns in zip(trimmed, _mode_columns(
+                model, [result for _, result in trimmed], study.modes), strict=True):
+            row.update(columns)
     return _columns(rows)
 
 
-def _mode_columns(model: Any, result: Any, named: bool) -> dict[str, float]:
-    from symfd.linearize import linearize
-    from symfd.modes import modes_of
+def _mode_columns(model: Any, results: Sequence[Any], named: bool
+                  ) -> list[dict[str, float]]:
+    """Per trim result, its eigenvalues (or named modes) columns; all points linearized
+    and classified together (:func:`symfd.linearize.linearize_many`,
+    :func:`symfd.modes.modes_of_many`)."""
+    from symfd.linearize import linearize_many
+    from symfd.modes import modes_of_many
 
-    lm = linearize(model, result)
-    out: dict[str, float] = {}
+    models = linearize_many(model, results)
     if not named:
-        lam = sorted(np.linalg.eigvals(lm.A), key=lambda c: (-abs(c), c.imag))
-        for i, c in enumerate(lam):
-            out[f"eig.{i}.re"], out[f"eig.{i}.im"] = float(c.real), float(c.imag)
-        return out
-    for m in modes_of(lm):
+        return [_eigenvalue_columns(lm.A) for lm in models]
+    return [_named_columns(modes) for modes in modes_of_many(models)]
+
+
+def _eigenvalue_columns(a: np.ndarray) -> dict[str, float]:
+    out: dict[str, float] = {}
+    lam = sorted(np.linalg.eigvals(a), key=lambda c: (-abs(c), c.imag))
+    for i, c in enumerate(lam):
+        out[f"eig.{i}.re"], out[f"eig.{i}.im"] = float(c.real), float(c.imag)
+    return out
+
+
+def _named_columns(modes: Sequence[Any]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for m in modes:
         if m.name == "neutral":
             continue
         name, k = m.name, 2
