@@ -807,11 +807,15 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
 
     if not sequence:
         return []
-    features = [_Features.of(list(modes)) for modes in sequence]
-    tracks: list[list[Mode | None]] = [[m] for m in sequence[0]]
+    lists = [list(modes) for modes in sequence]
+    everything = _Features.of([m for modes in lists for m in modes])
+    bounds = np.cumsum([0, *map(len, lists)]).tolist()
+    features = [everything.part(start, end) for start, end in zip(bounds, bounds[1:],
+                                                                  strict=False)]
+    tracks: list[list[Mode | None]] = [[m] for m in lists[0]]
     last = list(range(len(tracks)))  # per track, its mode's index at the previous point or -1
-    for i in range(1, len(sequence)):
-        cur = list(sequence[i])
+    for i in range(1, len(lists)):
+        cur = lists[i]
         cost = 1.0 - features[i - 1].similarities(last, features[i])
         rows, cols = linear_sum_assignment(cost)
         for track in tracks:
@@ -828,8 +832,8 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
 
 @dataclass(frozen=True)
 class _Features:
-    """What tracking compares of the modes at one point: their dimensionless vectors
-    (rows; zero where a mode has none) and kinds."""
+    """What tracking compares of modes (one point's, or all points' in a row): their
+    dimensionless vectors (rows; zero where a mode has none) and kinds."""
 
     vectors: np.ndarray
     has_vector: np.ndarray
@@ -844,6 +848,11 @@ class _Features:
         flags = np.array([(m.vector is not None, m.oscillatory, m.name == "neutral")
                           for m in modes], dtype=bool).reshape(len(modes), 3)
         return cls(vectors, flags[:, 0], flags[:, 1], flags[:, 2])
+
+    def part(self, start: int, end: int) -> _Features:
+        """The features of the modes ``start:end``."""
+        return _Features(self.vectors[start:end], self.has_vector[start:end],
+                         self.oscillatory[start:end], self.neutral[start:end])
 
     def similarities(self, index: Sequence[int], cur: _Features) -> np.ndarray:
         """|cosine| of this point's modes ``index`` (-1: none) with the modes of ``cur``;
