@@ -149,13 +149,17 @@ def test_sweep_through_a_split_short_period_equals_the_per_point_modes():
 
 @pytest.mark.parametrize("aircraft", ["bizjet", "linear_example"])
 def test_a_component_of_zero_magnitude_has_zero_phase(aircraft):
+    # The longitudinal subsystem's modes do not move beta, phi_b, psi_b: exact zeros,
+    # whose round-off sign gave phase pi at some speeds (1.47 V here).
     model = model_of(aircraft)
-    lm = longitudinal(linearize(model, trim(model, altitude=3050.0,
-                                            airspeed=CASES[aircraft, "euler", "flat"])))
-    zeros = [phase for m in modes_of(lm) for magnitude, phase in m.shape.values()
-             if magnitude == 0.0]
-    assert zeros and all(phase == 0.0 and not math.copysign(1.0, phase) < 0
-                         for phase in zeros)
+    speed = CASES[aircraft, "euler", "flat"]
+    zeros = []
+    for factor in (1.0, 1.4708, 1.55):
+        lm = longitudinal(linearize(model, trim(model, altitude=3050.0,
+                                                airspeed=factor * speed)))
+        zeros += [phase for m in modes_of(lm) for magnitude, phase in m.shape.values()
+                  if magnitude == 0.0]
+    assert zeros and all(phase == 0.0 and math.copysign(1.0, phase) > 0 for phase in zeros)
 
 
 def test_linearize_many_rejects_a_state_vector_and_a_bad_point(sweeps):
