@@ -7,8 +7,8 @@ from common import Result, measure, measure_each
 
 from symfd.compiled import COMPILE_AFTER
 from symfd.eom import build_model
-from symfd.linearize import linearize
-from symfd.modes import modes_of, track_modes
+from symfd.linearize import linearize, linearize_many
+from symfd.modes import modes_of, modes_of_many, track_modes
 from symfd.trim import problem_for, trim
 
 TITLE = "exact linearization and mode classification; tracking across a speed sweep"
@@ -40,30 +40,43 @@ def run(quick: bool) -> list[Result]:
                               solver="auto")
         points.append(guess)
 
-    def linearize_classify_track() -> int:
+    def per_point() -> int:
         return len(track_modes([modes_of(linearize(model, pt)) for pt in points],
                                model.states.names))
 
-    times, counts = measure_each(linearize_classify_track, 3 if quick else 15,
-                                 warmup=0 if quick else 1)
-    rows.append(Result("modes: linearize + classify + track per point",
-                       [t / speeds.size for t in times], unit="point",
-                       note=f"{speeds.size} trimmed airspeeds 85..180 m/s (trims not timed)",
-                       extra={"tracks": counts[-1], "points": int(speeds.size)},
-                       baseline=("modes: numpy eig alone",)))
+    def batched() -> int:
+        return len(track_modes(modes_of_many(linearize_many(model, points)),
+                               model.states.names))
+
+    for _ in range(COMPILE_AFTER // speeds.size + 1):  # the batch Function's C (untimed)
+        batched()
+    for name, fn, note, baseline in (
+            ("modes: linearize + classify + track per point, one at a time", per_point,
+             "linearize, modes_of per point, then track_modes", ("modes: numpy eig alone",)),
+            ("modes: linearize + classify + track per point", batched,
+             "linearize_many, modes_of_many, track_modes: the sweep in one batch",
+             ("modes: linearize + classify + track per point, one at a time",
+              "modes: numpy eig alone"))):
+        times, counts = measure_each(fn, 3 if quick else 15, warmup=0 if quick else 1)
+        rows.append(Result(name, [t / speeds.size for t in times], unit="point",
+                           note=f"{note}; {speeds.size} trimmed airspeeds 85..180 m/s "
+                                "(trims not timed)",
+                           extra={"tracks": counts[-1], "points": int(speeds.size)},
+                           baseline=baseline))
 
     def tracked_sweep() -> int:
-        guess, lists = ref, []
+        guess, trims = ref, []
         for v in speeds:
             spec = ref.spec.with_condition(airspeed=float(v))
             guess = problem.solve(spec, guess=guess, solver="auto")
-            lists.append(modes_of(linearize(model, guess)))
-        tracks = track_modes(lists, model.states.names)
+            trims.append(guess)
+        tracks = track_modes(modes_of_many(linearize_many(model, trims)), model.states.names)
         return len(tracks)
 
     times, counts = measure_each(tracked_sweep, 1 if quick else 5, warmup=0 if quick else 1)
     rows.append(Result("modes: sweep point (trim+linearize+classify+track)",
                        [t / speeds.size for t in times], unit="point",
-                       note=f"{speeds.size} airspeeds 85..180 m/s, warm-started trims",
+                       note=f"{speeds.size} airspeeds 85..180 m/s, warm-started trims, then "
+                            "one batch",
                        extra={"tracks": counts[-1], "points": int(speeds.size)}))
     return rows

@@ -540,30 +540,48 @@ def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     lam, vecs = np.linalg.eig(a)
     size = np.abs(lam)
     scale = np.maximum(1.0, np.max(size, axis=1))
-    complex_root = np.abs(lam.imag) > 1e-12 * scale[:, None]
+    complex_root = (np.abs(lam.imag) > 1e-12 * scale[:, None]).tolist()
     distance = np.abs(lam[:, None, :] - np.conj(lam)[:, :, None])  # |lam_j - conj(lam_i)|
-    points = np.arange(lam.shape[0])
-    unused = np.ones(lam.shape, dtype=bool)
+    tolerance = (1e-6 * np.maximum(1.0, size)).tolist()
     keep = np.zeros(lam.shape, dtype=int)
     pair = np.zeros(lam.shape, dtype=bool)
     count = np.zeros(lam.shape[0], dtype=int)
-    for i in np.argsort(-size, axis=1).T:  # the next fastest root of every point
-        new = unused[points, i]
-        unused[points, i] = False
-        gap = np.where(unused, distance[points, i], np.inf)
-        j = np.argmin(gap, axis=1)  # the nearest unused root to the conjugate, first of equals
-        paired = new & complex_root[points, i] & (
-            gap[points, j] < 1e-6 * np.maximum(1.0, size[points, i]))
-        unused[points[paired], j[paired]] = False
-        keep[points[new], count[new]] = i[new]
-        pair[points[new], count[new]] = paired[new]
-        count += new
+    for p, (order, gaps, tol, cplx) in enumerate(zip(
+            np.argsort(-size, axis=1).tolist(), distance.tolist(), tolerance, complex_root,
+            strict=True)):
+        kept, paired = _pairs(order, gaps, tol, cplx)
+        count[p] = len(kept)
+        keep[p, :count[p]], pair[p, :count[p]] = kept, paired
     roots = np.take_along_axis(lam, keep, axis=1)
     vectors = np.take_along_axis(vecs, keep[:, None, :], axis=2)
     lower = roots.imag < 0
     return (np.where(lower, np.conj(roots), roots),
             np.where(lower[:, None, :], np.conj(vectors), vectors), pair,
             np.arange(lam.shape[1])[None, :] < count[:, None])
+
+
+def _pairs(order: list[int], distance: list[list[float]], tolerance: list[float],
+           complex_root: list[bool]) -> tuple[list[int], list[bool]]:
+    """The roots kept (in ``order``, fastest first) and whether each is paired: a complex
+    root with the unused root nearest to its conjugate (``distance[i][j]``: from root j to
+    the conjugate of root i; the first of equals) if nearer than ``tolerance[i]``."""
+    unused = [True] * len(order)
+    keep, pair = [], []
+    for i in order:
+        if not unused[i]:
+            continue
+        unused[i] = False
+        best, dist = -1, math.inf
+        if complex_root[i]:
+            for j, d in enumerate(distance[i]):
+                if unused[j] and d < dist:
+                    best, dist = j, d
+        paired = dist < tolerance[i]
+        if paired:
+            unused[best] = False
+        keep.append(i)
+        pair.append(paired)
+    return keep, pair
 
 
 def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, moving: np.ndarray,
@@ -691,69 +709,81 @@ class ModeShape(Mapping[str, tuple[float, float]]):
         return repr(dict(self.items()))
 
 
+NAMES = ("neutral", "oscillation", "aperiodic", "coupled", "short_period", "phugoid",
+         "height", "short_period_split", "speed", "dutch_roll_split", "roll", "spiral",
+         "heading", "roll_spiral", "dutch_roll")
+"""The names :func:`classify_modes` gives (besides the own states' names)."""
+_CODE = {name: code for code, name in enumerate(NAMES)}
+
+
 def _names(point: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
            shares: np.ndarray) -> list[str]:
-    """The names of the roots (magnitudes ``wn``) of the points ``point`` from their ``shares`` of
-    :data:`NAMING_GROUPS` (rows): by family, then by the family's structure at each
-    point (see the module docstring)."""
+    """The names of the roots (magnitudes ``wn``) of the points ``point`` from their
+    ``shares`` of :data:`NAMING_GROUPS` (rows): by family, then by the family's
+    structure at each point (see the module docstring)."""
     speed, aoa, pitch, height, sideslip, roll, yaw = shares.T
     lon, lat = speed + aoa + pitch + height, sideslip + roll + yaw
     other = lon + lat < 0.5  # not an aircraft's states: name the kind of motion only
     coupled = ~other & (np.minimum(lon, lat) > 0.25 * np.maximum(lon, lat))
-    moving = ~neutral & ~other & ~coupled
-    longitudinal, lateral = moving & (lon >= lat), moving & (lon < lat)
-    out = np.where(neutral, "neutral", np.where(
-        other, np.where(pair, "oscillation", "aperiodic"), "coupled")).astype(object)
-    _name_longitudinal(out, point, wn, pair, longitudinal, shares, lat)
-    _name_lateral(out, point, wn, pair, lateral, shares, lat)
-    return out.tolist()
+    moving = ~(neutral | other | coupled)
+    out = np.where(neutral, _CODE["neutral"], np.where(other, np.where(
+        pair, _CODE["oscillation"], _CODE["aperiodic"]), _CODE["coupled"]))
+    _name_longitudinal(out, point, wn, pair, moving & (lon >= lat), shares, lat)
+    _name_lateral(out, point, wn, pair, moving & (lon < lat), shares, lat)
+    return [NAMES[code] for code in out.tolist()]
 
 
 def _ranks(point: np.ndarray, key: np.ndarray, members: np.ndarray
            ) -> tuple[np.ndarray, np.ndarray]:
     """For the ``members`` (indices), their rank at their point by ascending ``key``
     (ties in index order) and how many members their point has."""
-    order = np.lexsort((key[members], point[members]))  # stable
-    at = point[members][order]
+    at = point[members]
+    order = np.lexsort((key[members], at))  # stable
     rank = np.empty(members.size, dtype=int)
-    rank[order] = np.arange(members.size) - np.searchsorted(at, at, side="left")
-    count = np.bincount(point[members], minlength=int(point.max(initial=0)) + 1)
-    return rank, count[point[members]]
+    rank[order] = np.arange(members.size) - np.searchsorted(at[order], at[order])
+    return rank, np.bincount(at)[at]
 
 
 def _name_longitudinal(out: np.ndarray, point: np.ndarray, wn: np.ndarray, pair: np.ndarray,
                        family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
     speed, aoa, pitch, height = shares[:, :4].T
     pairs = np.flatnonzero(family & pair)
-    out[pairs] = np.where(aoa[pairs] >= speed[pairs], "short_period", "phugoid")
-    rank, count = _ranks(point, -wn, pairs)
-    textbook = count >= 2  # the textbook pair of oscillations: the faster is the short period
-    out[pairs[textbook & (rank == 0)]] = "short_period"
-    out[pairs[textbook & (rank == count - 1)]] = "phugoid"
-    reals = np.flatnonzero(family & ~pair)
+    if pairs.size:
+        rank, count = _ranks(point, -wn, pairs)
+        textbook = count >= 2  # the textbook pair: the faster is the short period
+        out[pairs] = np.where(textbook & (rank == 0), _CODE["short_period"], np.where(
+            textbook & (rank == count - 1), _CODE["phugoid"], np.where(
+                aoa[pairs] >= speed[pairs], _CODE["short_period"], _CODE["phugoid"])))
+    reals = family & ~pair
     turn = (aoa < 0.05) & (lat >= 0.1)  # attitude without angle of attack: a turn's slow modes
-    out[reals] = np.where(height[reals] >= 0.2, "height", np.where(
-        turn[reals], "coupled", np.where(aoa[reals] + pitch[reals] >= speed[reals],
-                                         "short_period_split", "speed")))
+    out[reals] = np.where(height >= 0.2, _CODE["height"], np.where(
+        turn, _CODE["coupled"], np.where(aoa + pitch >= speed, _CODE["short_period_split"],
+                                         _CODE["speed"])))[reals]
 
 
 def _name_lateral(out: np.ndarray, point: np.ndarray, wn: np.ndarray, pair: np.ndarray,
                   family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
     sideslip, roll, yaw = shares[:, 4:].T
     led = sideslip >= 0.1 * np.maximum(roll, yaw)
-    out[family & ~pair & led] = "dutch_roll_split"
+    out[family & ~pair & led] = _CODE["dutch_roll_split"]
     reals = np.flatnonzero(family & ~pair & ~led)
-    rank, count = _ranks(point, -wn, reals)
-    lone = np.where(roll[reals] >= yaw[reals], "roll", "spiral")
-    out[reals] = np.where(count == 1, lone, np.where(rank == 0, "roll", np.where(
-        rank == 1, "spiral", "heading")))
-    roll_spiral = np.bincount(point[reals], minlength=int(point.max(initial=0)) + 1)
+    roll_spiral = np.zeros(int(point.max(initial=0)) + 1, dtype=int)
+    if reals.size:
+        rank, count = _ranks(point, -wn, reals)
+        lone = np.where(roll[reals] >= yaw[reals], _CODE["roll"], _CODE["spiral"])
+        out[reals] = np.where(count == 1, lone, np.where(rank == 0, _CODE["roll"], np.where(
+            rank == 1, _CODE["spiral"], _CODE["heading"])))
+        roll_spiral[point[reals]] = count
     pairs = np.flatnonzero(family & pair)
-    out[pairs] = "roll_spiral"
-    rank, count = _ranks(point, -(sideslip / np.where(lat > 0, lat, 1.0)), pairs)
+    if not pairs.size:
+        return
+    out[pairs] = _CODE["roll_spiral"]
+    key = np.zeros(len(point))
+    key[pairs] = -sideslip[pairs] / lat[pairs]  # the larger sideslip share first
+    rank, count = _ranks(point, key, pairs)
     first = pairs[rank == 0]
     structural = (count[rank == 0] >= 2) | (roll_spiral[point[first]] >= 2)
-    out[first[structural | (sideslip[first] >= 0.01 * roll[first])]] = "dutch_roll"
+    out[first[structural | (sideslip[first] >= 0.01 * roll[first])]] = _CODE["dutch_roll"]
 
 
 def modes_of(lm: Any) -> list[Mode]:
