@@ -670,9 +670,10 @@ def _figures(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndar
             (wn, None), (np.where(moving, -re / wn, math.nan), None),
             (2 * math.pi / im, pair & moving), (1.0 / np.abs(re), moving & ~pair),
             (LN2 / -re, (re < 0) & moving), (LN2 / re, (re > 0) & moving), (re < 0, moving)]
-        lists = [(v.tolist(), None if m is None else m.tolist()) for v, m in columns]
-    return [tuple(v[i] if m is None or m[i] else None for v, m in lists)
-            for i in range(len(lam))]
+        lists = [v.tolist() if m is None else
+                 [x if keep else None for x, keep in zip(v.tolist(), m.tolist(), strict=True)]
+                 for v, m in columns]
+    return list(zip(*lists, strict=True))
 
 
 class _ShapeTable:
