@@ -73,7 +73,7 @@ import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from itertools import compress
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -427,8 +427,8 @@ def modes_of_many(models: Sequence[Any], zero_tol: float = ZERO_TOL) -> list[lis
         groups.setdefault(key, []).append(i)
     out: list[list[Mode]] = [[] for _ in models]
     for (states, names, units), members in groups.items():
-        a, mapping, v0 = (np.array([prepared[i][k] for i in members]) for k in range(3))
-        for i, modes in zip(members, _classify(a, mapping, v0, states, list(names),
+        stack, maps, speeds = (np.array([prepared[i][k] for i in members]) for k in range(3))
+        for i, modes in zip(members, _classify(stack, maps, speeds, states, list(names),
                                                dict(units), zero_tol), strict=True):
             out[i] = modes
     return out
@@ -658,8 +658,12 @@ def _eigenvalues(lam: np.ndarray, pair: np.ndarray) -> list[tuple[complex, ...]]
             for root, paired in zip(lam.tolist(), pair.tolist(), strict=True)]
 
 
+_Figures = tuple[float, float, float | None, float | None, float | None, float | None,
+                 bool | None]
+
+
 def _figures(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray
-             ) -> list[tuple[Any, ...]]:
+             ) -> list[_Figures]:
     """Per root (magnitudes ``wn``): omega_n, zeta, period, time constant, time to half
     and to double, stable (see :class:`Mode`; None where a figure does not apply, zeta NaN
     for a neutral root)."""
@@ -673,7 +677,7 @@ def _figures(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndar
         lists = [v.tolist() if m is None else
                  [x if keep else None for x, keep in zip(v.tolist(), m.tolist(), strict=True)]
                  for v, m in columns]
-    return list(zip(*lists, strict=True))
+    return cast(list[_Figures], list(zip(*lists, strict=True)))
 
 
 class _ShapeTable:
