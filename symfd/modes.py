@@ -57,6 +57,11 @@ zero) is a neutral root: named
 ``neutral``, ``damping_ratio`` NaN (undefined; None in JSON, '-' in tables,
 left out of plots), no period, time constant or time to half, ``stable`` None.
 
+**Many points at once.** :func:`modes_of_many` classifies a sweep's linear models
+together: one stacked eigen-decomposition and spectral norms, the naming rules as array
+arithmetic over all roots (ranks by speed per point), each :class:`Mode` built once;
+:func:`classify_modes` is its one-point case, so the names and numbers are the same.
+
 Content is measured on dimensionless, unit-independent scales: velocity
 components over the reference speed V0 (w/V0 ~ alpha, v/V0 ~ beta, u/V0 ~
 dV/V), angular rates over |lambda| (q/|lambda| ~ theta), heights and
@@ -552,8 +557,9 @@ def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
         kept, paired = _pairs(order, gaps, tol, cplx)
         count[p] = len(kept)
         keep[p, :count[p]], pair[p, :count[p]] = kept, paired
-    roots = np.take_along_axis(lam, keep, axis=1)
-    vectors = np.take_along_axis(vecs, keep[:, None, :], axis=2)
+    points = np.arange(lam.shape[0])[:, None]
+    roots = lam[points, keep]
+    vectors = vecs[points[:, :, None], np.arange(lam.shape[1])[None, :, None], keep[:, None, :]]
     lower = roots.imag < 0
     return (np.where(lower, np.conj(roots), roots),
             np.where(lower[:, None, :], np.conj(vectors), vectors), pair,
