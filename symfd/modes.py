@@ -730,71 +730,60 @@ _CODE = {name: code for code, name in enumerate(NAMES)}
 def _names(point: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
            shares: np.ndarray) -> list[str]:
     """The names of the roots (magnitudes ``wn``) of the points ``point`` from their
-    ``shares`` of :data:`NAMING_GROUPS` (rows): by family, then by the family's
-    structure at each point (see the module docstring)."""
+    ``shares`` of :data:`NAMING_GROUPS` (rows): by family and content, all roots at once,
+    then by the family's structure at each point (see the module docstring)."""
     speed, aoa, pitch, height, sideslip, roll, yaw = shares.T
     lon, lat = speed + aoa + pitch + height, sideslip + roll + yaw
     other = lon + lat < 0.5  # not an aircraft's states: name the kind of motion only
-    coupled = ~other & (np.minimum(lon, lat) > 0.25 * np.maximum(lon, lat))
-    moving = ~(neutral | other | coupled)
-    out = np.where(neutral, _CODE["neutral"], np.where(other, np.where(
-        pair, _CODE["oscillation"], _CODE["aperiodic"]), _CODE["coupled"]))
-    _name_longitudinal(out, point, wn, pair, moving & (lon >= lat), shares, lat)
-    _name_lateral(out, point, wn, pair, moving & (lon < lat), shares, lat)
-    return [NAMES[code] for code in out.tolist()]
-
-
-def _ranks(point: np.ndarray, key: np.ndarray, members: np.ndarray
-           ) -> tuple[np.ndarray, np.ndarray]:
-    """For the ``members`` (indices), their rank at their point by ascending ``key``
-    (ties in index order) and how many members their point has."""
-    at = point[members]
-    order = np.lexsort((key[members], at))  # stable
-    rank = np.empty(members.size, dtype=int)
-    rank[order] = np.arange(members.size) - np.searchsorted(at[order], at[order])
-    return rank, np.bincount(at)[at]
-
-
-def _name_longitudinal(out: np.ndarray, point: np.ndarray, wn: np.ndarray, pair: np.ndarray,
-                       family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
-    speed, aoa, pitch, height = shares[:, :4].T
-    pairs = np.flatnonzero(family & pair)
-    if pairs.size:
-        rank, count = _ranks(point, -wn, pairs)
-        textbook = count >= 2  # the textbook pair: the faster is the short period
-        out[pairs] = np.where(textbook & (rank == 0), _CODE["short_period"], np.where(
-            textbook & (rank == count - 1), _CODE["phugoid"], np.where(
-                aoa[pairs] >= speed[pairs], _CODE["short_period"], _CODE["phugoid"])))
-    reals = family & ~pair
+    coupled = np.minimum(lon, lat) > 0.25 * np.maximum(lon, lat)
+    led = sideslip >= 0.1 * np.maximum(roll, yaw)  # a real root led by sideslip
     turn = (aoa < 0.05) & (lat >= 0.1)  # attitude without angle of attack: a turn's slow modes
-    out[reals] = np.where(height >= 0.2, _CODE["height"], np.where(
-        turn, _CODE["coupled"], np.where(aoa + pitch >= speed, _CODE["short_period_split"],
-                                         _CODE["speed"])))[reals]
+    lon_real = np.where(height >= 0.2, _CODE["height"], np.where(turn, _CODE["coupled"], np.where(
+        aoa + pitch >= speed, _CODE["short_period_split"], _CODE["speed"])))
+    longitudinal = np.where(pair, np.where(aoa >= speed, _CODE["short_period"],
+                                           _CODE["phugoid"]), lon_real)
+    lateral = np.where(pair, _CODE["roll_spiral"], np.where(led, _CODE["dutch_roll_split"],
+                                                            np.where(roll >= yaw, _CODE["roll"],
+                                                                     _CODE["spiral"])))
+    aircraft = np.where(coupled, _CODE["coupled"], np.where(lon >= lat, longitudinal, lateral))
+    out = np.where(neutral, _CODE["neutral"], np.where(other, np.where(
+        pair, _CODE["oscillation"], _CODE["aperiodic"]), aircraft)).tolist()
+    kind = np.where(neutral | other | coupled, -1, np.where(
+        lon >= lat, np.where(pair, 0, -1), np.where(pair, 2, np.where(led, -1, 1))))
+    _structure(out, point, kind, wn, sideslip, roll, lat)
+    return [NAMES[code] for code in out]
 
 
-def _name_lateral(out: np.ndarray, point: np.ndarray, wn: np.ndarray, pair: np.ndarray,
-                  family: np.ndarray, shares: np.ndarray, lat: np.ndarray) -> None:
-    sideslip, roll, yaw = shares[:, 4:].T
-    led = sideslip >= 0.1 * np.maximum(roll, yaw)
-    out[family & ~pair & led] = _CODE["dutch_roll_split"]
-    reals = np.flatnonzero(family & ~pair & ~led)
-    roll_spiral = np.zeros(int(point.max(initial=0)) + 1, dtype=int)
-    if reals.size:
-        rank, count = _ranks(point, -wn, reals)
-        lone = np.where(roll[reals] >= yaw[reals], _CODE["roll"], _CODE["spiral"])
-        out[reals] = np.where(count == 1, lone, np.where(rank == 0, _CODE["roll"], np.where(
-            rank == 1, _CODE["spiral"], _CODE["heading"])))
-        roll_spiral[point[reals]] = count
-    pairs = np.flatnonzero(family & pair)
-    if not pairs.size:
-        return
-    out[pairs] = _CODE["roll_spiral"]
-    key = np.zeros(len(point))
-    key[pairs] = -sideslip[pairs] / lat[pairs]  # the larger sideslip share first
-    rank, count = _ranks(point, key, pairs)
-    first = pairs[rank == 0]
-    structural = (count[rank == 0] >= 2) | (roll_spiral[point[first]] >= 2)
-    out[first[structural | (sideslip[first] >= 0.01 * roll[first])]] = _CODE["dutch_roll"]
+def _structure(out: list[int], point: np.ndarray, kind: np.ndarray, wn: np.ndarray,
+               sideslip: np.ndarray, roll: np.ndarray, lat: np.ndarray) -> None:
+    """Rename by structure at each point: of its longitudinal oscillations (``kind`` 0)
+    the fastest is the short period and the slowest the phugoid when there are two or
+    more; of its lateral real roots not led by sideslip (1) the fastest is the roll, the
+    next the spiral, slower ones heading; of its lateral oscillations (2) the one with the
+    largest sideslip share is the Dutch roll beside another oscillation or two real roots,
+    or when its sideslip share is at least 0.01 of its roll share."""
+    members = np.flatnonzero(kind >= 0)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, p, k in zip(members.tolist(), point[members].tolist(), kind[members].tolist(),
+                       strict=True):
+        groups.setdefault((p, k), []).append(i)
+    speed = (-wn).tolist()
+    for (p, k), roots in groups.items():
+        if k == 2:
+            ratio = (-sideslip[roots] / lat[roots]).tolist()
+            first = roots[min(range(len(roots)), key=ratio.__getitem__)]
+            if (len(roots) >= 2 or len(groups.get((p, 1), ())) >= 2
+                    or sideslip[first] >= 0.01 * roll[first]):
+                out[first] = _CODE["dutch_roll"]
+            continue
+        if len(roots) < 2:
+            continue
+        ordered = sorted(roots, key=speed.__getitem__)  # stable: ties in root order
+        if k == 0:  # the textbook pair of oscillations: the faster is the short period
+            out[ordered[0]], out[ordered[-1]] = _CODE["short_period"], _CODE["phugoid"]
+        else:
+            for rank, i in enumerate(ordered):
+                out[i] = _CODE[("roll", "spiral")[rank] if rank < 2 else "heading"]
 
 
 def modes_of(lm: Any) -> list[Mode]:
