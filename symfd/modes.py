@@ -486,7 +486,7 @@ def _products(m: np.ndarray, v: np.ndarray, count: np.ndarray) -> np.ndarray:
     so that a point's figures would depend on the points beside it."""
     out = np.zeros((m.shape[0], m.shape[1], v.shape[2]), dtype=complex)
     for i, k in enumerate(count.tolist()):
-        out[i, :, :k] = m[i] @ v[i, :, :k]
+        out[i, :, :k] = m[i] @ np.ascontiguousarray(v[i, :, :k])
     return out
 
 
@@ -543,6 +543,9 @@ def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     their eigenvectors (columns), which are pairs and which entries are roots (a point
     with pairs has fewer roots than states; its rows end in padding)."""
     lam, vecs = np.linalg.eig(a)
+    # complex even where a stack has real roots only: a point's arithmetic (complex
+    # division rounds unlike real) must not depend on the points beside it
+    lam, vecs = lam.astype(complex), vecs.astype(complex)
     size = np.abs(lam)
     scale = np.maximum(1.0, np.max(size, axis=1))
     complex_root = (np.abs(lam.imag) > 1e-12 * scale[:, None]).tolist()
@@ -646,8 +649,11 @@ def _modes(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, images: np.ndarray
     norms[unseen] = 1.0
     vectors = relative / norms[:, None]
     size = np.abs(normalised)
-    # an exact zero has no phase: 0, not the pi of a zero's sign left by round-off
-    shapes = _ShapeTable(tuple(names), size, np.where(size > 0, np.angle(normalised), 0.0))
+    # phases in (-pi, pi] whatever the sign of a zero imaginary part (-pi for -0.0); an
+    # exact zero has no phase: 0, not the pi of a zero's sign left by round-off
+    phase = np.angle(normalised)
+    phase = np.where(size > 0, np.where(phase == -math.pi, math.pi, phase), 0.0)
+    shapes = _ShapeTable(tuple(names), size, phase)
     top = np.max(mags, axis=1, initial=0.0)
     dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
     figures = _figures(lam, wn, pair, neutral)

@@ -148,18 +148,21 @@ def test_sweep_through_a_split_short_period_equals_the_per_point_modes():
 
 
 @pytest.mark.parametrize("aircraft", ["bizjet", "linear_example"])
-def test_a_component_of_zero_magnitude_has_zero_phase(aircraft):
+def test_shape_phases_are_in_the_half_open_interval_and_zero_for_zeros(aircraft):
     # The longitudinal subsystem's modes do not move beta, phi_b, psi_b: exact zeros,
-    # whose round-off sign gave phase pi at some speeds (1.47 V here).
+    # whose round-off sign gave phase pi at some speeds (1.47 V here); real components
+    # of a real mode gave -pi or pi by the sign of a zero imaginary part.
     model = model_of(aircraft)
     speed = CASES[aircraft, "euler", "flat"]
-    zeros = []
+    zeros, phases = [], []
     for factor in (1.0, 1.4708, 1.55):
-        lm = longitudinal(linearize(model, trim(model, altitude=3050.0,
-                                                airspeed=factor * speed)))
-        zeros += [phase for m in modes_of(lm) for magnitude, phase in m.shape.values()
-                  if magnitude == 0.0]
+        lm = linearize(model, trim(model, altitude=3050.0, airspeed=factor * speed))
+        for modes in (modes_of(lm), modes_of(longitudinal(lm))):
+            zeros += [phase for m in modes for magnitude, phase in m.shape.values()
+                      if magnitude == 0.0]
+            phases += [phase for m in modes for _, phase in m.shape.values()]
     assert zeros and all(phase == 0.0 and math.copysign(1.0, phase) > 0 for phase in zeros)
+    assert all(-math.pi < phase <= math.pi for phase in phases)
 
 
 def test_linearize_many_rejects_a_state_vector_and_a_bad_point(sweeps):
@@ -172,3 +175,26 @@ def test_linearize_many_rejects_a_state_vector_and_a_bad_point(sweeps):
     bad.x[model.states.index("q")] = math.nan
     with pytest.raises(ModelError, match="non-finite state value.*q"):
         linearize_many(model, [points[0], bad])
+
+
+def test_random_matrices_equal_one_at_a_time():
+    # Sparse random matrices over textbook states and a further state: families and
+    # structures the aircraft do not show (coupled, heading, roll_spiral, other
+    # aperiodic and oscillatory motion, a split short period), points with different
+    # numbers of pairs side by side in one stack.
+    rng = np.random.default_rng(0)
+    states = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "h", "eng"]
+    n = len(states)
+    models, names = [], set()
+    for k in range(40):
+        a = rng.standard_normal((n, n)) * (rng.random((n, n)) < 0.35)
+        a[n - 1, : n - 1] *= k % 2  # half of them: the engine moves nothing else
+        models.append(LinearModel(A=a, B=np.zeros((n, 0)), C=np.zeros((0, n)),
+                                  D=np.zeros((0, 0)), states=states, inputs=[], outputs=[],
+                                  x0={"phi": 0.1, "theta": 0.05}, reference_speed=100.0))
+    for lm, got in zip(models, modes_of_many(models), strict=True):
+        assert_same_modes(got, classify_modes(lm.A, states, reference_speed=100.0,
+                                              attitude=(0.1, 0.05)))
+        names |= {m.name for m in got}
+    assert {"roll_spiral", "heading", "coupled", "aperiodic", "oscillation",
+            "short_period_split", "neutral"} <= names
