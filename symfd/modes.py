@@ -511,6 +511,8 @@ def _owners(vecs: np.ndarray, motion: np.ndarray, own: np.ndarray, neutral: np.n
     those of its point) that dominates its mode, -1 where none does: its magnitude (per
     unit of its own) exceeds every scaled motion variable's (``motion``: the scaled
     magnitudes, one row per root; ``vecs``: the eigenvectors, one row per root)."""
+    if not own.any():
+        return np.full(len(neutral), -1)
     magnitude = np.where(own, np.abs(vecs), -1.0)
     top = np.argmax(magnitude, axis=1)
     largest = magnitude[np.arange(len(top)), top]
