@@ -18,6 +18,8 @@ import pytest
 from support import model_of
 from test_modes_fast import _assert_equal, reference, reference_tracks
 
+from symfd.compiled import COMPILE_AFTER, compiler
+from symfd.eom import build_model
 from symfd.errors import ModelError
 from symfd.linearize import BATCH, LinearModel, linearize, linearize_many, longitudinal
 from symfd.modes import classify_modes, modes_of, modes_of_many, track_modes
@@ -198,3 +200,22 @@ def test_random_matrices_equal_one_at_a_time():
         names |= {m.name for m in got}
     assert {"roll_spiral", "heading", "coupled", "aperiodic", "oscillation",
             "short_period_split", "neutral"} <= names
+
+
+@pytest.mark.skipif(compiler() is None, reason="no C compiler")
+def test_batch_function_is_compiled_after_compile_after_points(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYMFD_CACHE", str(tmp_path))
+    model = build_model("linear_example")  # its own: a fresh cache of Functions
+    points = [trim(model, altitude=3050.0, airspeed=v) for v in (45.0, 50.0, 55.0)]
+    calls = -(-COMPILE_AFTER // BATCH)  # each call evaluates BATCH points (padded)
+    first = linearize_many(model, points)  # CasADi's virtual machine
+    for _ in range(calls - 2):
+        linearize_many(model, points)
+    assert not list(tmp_path.glob("*_linear_points_dense-*.so"))
+    last = linearize_many(model, points)  # the call that reaches COMPILE_AFTER points
+    assert list(tmp_path.glob("*_linear_points_dense-*.so"))
+    for got, want in zip(linearize_many(model, points), first, strict=True):
+        for name in "ABCD":
+            np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-14,
+                                       atol=1e-14)
+    assert len(last) == len(points)
