@@ -194,8 +194,9 @@ class Mode:
     time_constant : 1/|lambda| [s] (real modes, else None)
     time_to_half, time_to_double : ln 2 / |Re(lambda)| [s], whichever applies
     stable : Re(lambda) < 0; None for a neutral (zero) root
-    shape : variable -> (magnitude, phase [rad]) of the eigenvector, in the
-        variable's own unit, largest dimensionless component scaled to 1; the
+    shape : variable -> (magnitude, phase [rad], in (-pi, pi], 0 for a zero component)
+        of the eigenvector, in the variable's own unit, largest dimensionless component
+        scaled to 1 (a :class:`ModeShape`, read-only); the
         variables are the states of a typed-in matrix (Euler angles as body
         rotations when ``attitude`` is given), or the motion variables
         (:data:`MOTION_VARIABLES`) for a linear model with a motion map
