@@ -423,11 +423,15 @@ def modes_of_many(models: Sequence[Any], zero_tol: float = ZERO_TOL) -> list[lis
     prepared = []
     for i, lm in enumerate(models):
         states, units, motion = list(lm.states), dict(lm.units), getattr(lm, "motion", None)
-        a = _check(lm.A, states)
         attitude = None if motion is not None else (lm.x0.get("phi", 0.0),
                                                     lm.x0.get("theta", 0.0))
         speed = None if motion is not None else lm.reference_speed
-        names, mapping, var_units, v0 = _variables(a, states, units, speed, attitude, motion)
+        try:
+            a = _check(lm.A, states)
+            names, mapping, var_units, v0 = _variables(a, states, units, speed, attitude,
+                                                       motion)
+        except ModelError as err:
+            raise ModelError(f"linear model {i}: {err}") from None
         prepared.append((a, mapping, v0))
         key = (tuple(states), tuple(names), tuple(sorted(var_units.items())))
         groups.setdefault(key, []).append(i)

@@ -219,3 +219,15 @@ def test_batch_function_is_compiled_after_compile_after_points(tmp_path, monkeyp
             np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-14,
                                        atol=1e-14)
     assert len(last) == len(points)
+
+
+def test_a_bad_matrix_is_named_by_its_model(sweeps):
+    model, points = sweeps["bizjet", "euler", "flat"]
+    good = linearize(model, points[0])
+    bad = linearize(model, points[1])
+    bad.A = bad.A.copy()
+    w, q = bad.states.index("w"), bad.states.index("q")
+    bad.A[w, q] = math.inf
+    with pytest.raises(ModelError, match=rf"linear model 1: the state matrix has a non-finite "
+                                         rf"entry A\[{w}, {q}\] = inf \(row w, column q\)"):
+        modes_of_many([good, bad])
