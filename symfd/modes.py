@@ -57,6 +57,11 @@ zero) is a neutral root: named
 ``neutral``, ``damping_ratio`` NaN (undefined; None in JSON, '-' in tables,
 left out of plots), no period, time constant or time to half, ``stable`` None.
 
+**Many points at once.** :func:`modes_of_many` classifies a sweep's linear models
+together: one stacked eigen-decomposition and spectral norms, the naming rules as array
+arithmetic over all roots (ranks by speed per point), each :class:`Mode` built once;
+:func:`classify_modes` is its one-point case, so the names and numbers are the same.
+
 Content is measured on dimensionless, unit-independent scales: velocity
 components over the reference speed V0 (w/V0 ~ alpha, v/V0 ~ beta, u/V0 ~
 dV/V), angular rates over |lambda| (q/|lambda| ~ theta), heights and
@@ -70,9 +75,10 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from itertools import compress
+from typing import Any, cast
 
 import numpy as np
 
@@ -92,6 +98,8 @@ GROUPS = {
 }
 LONGITUDINAL_GROUPS = ("speed", "aoa", "pitch", "height")
 LATERAL_GROUPS = ("sideslip", "roll", "yaw")
+NAMING_GROUPS = (*LONGITUDINAL_GROUPS, *LATERAL_GROUPS)
+"""The groups whose shares name the modes (the columns of the naming arithmetic)."""
 LONGITUDINAL_NAMES = (*(n for g in LONGITUDINAL_GROUPS for n in GROUPS[g]), "V_N", "V_D")
 """Variables of the longitudinal motion: those of its groups and the NED velocity in the
 plane of symmetry of level flight (V_N, V_D); the one list (linearize reads it)."""
@@ -104,6 +112,7 @@ ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 LENGTH_UNITS = {"m": 1.0, "m/s": 1.0, "ft": 0.3048, "ft/s": 0.3048}
 ZERO_TOL = 1e-7  # relative to ||A||_2; about 7 sqrt(eps), see the module docstring
 UNSEEN_TOL = math.sqrt(np.finfo(float).eps)  # |M v| / (||M|| |v|) below: round-off only
+LN2 = math.log(2)
 EIGENVECTOR_TOL = 1e-12  # |A v - lam v| / |v| below this times ||A||: no SVD refinement
 MOTION_VARIABLES = (
     Variable("V", "m/s", "airspeed perturbation"),
@@ -185,8 +194,9 @@ class Mode:
     time_constant : 1/|lambda| [s] (real modes, else None)
     time_to_half, time_to_double : ln 2 / |Re(lambda)| [s], whichever applies
     stable : Re(lambda) < 0; None for a neutral (zero) root
-    shape : variable -> (magnitude, phase [rad]) of the eigenvector, in the
-        variable's own unit, largest dimensionless component scaled to 1; the
+    shape : variable -> (magnitude, phase [rad], in (-pi, pi], 0 for a zero component)
+        of the eigenvector, in the variable's own unit, largest dimensionless component
+        scaled to 1 (a :class:`ModeShape`, read-only); the
         variables are the states of a typed-in matrix (Euler angles as body
         rotations when ``attitude`` is given), or the motion variables
         (:data:`MOTION_VARIABLES`) for a linear model with a motion map
@@ -205,7 +215,7 @@ class Mode:
     time_to_half: float | None
     time_to_double: float | None
     stable: bool | None
-    shape: dict[str, tuple[float, float]]
+    shape: Mapping[str, tuple[float, float]]
     dominant_states: list[str]
     content: dict[str, float] = field(default_factory=dict)
     vector: np.ndarray | None = field(default=None, repr=False)
@@ -301,34 +311,39 @@ def _layout(names: tuple[str, ...], units: tuple[tuple[str, str], ...]) -> _Layo
                    np.array([i for i, g in enumerate(groups) if g != "position"], dtype=int))
 
 
-def _scales(layout: _Layout, lam: np.ndarray, reference_speed: float,
+def _scales(layout: _Layout, lam: np.ndarray, reference_speed: np.ndarray,
             neutral: np.ndarray) -> np.ndarray:
     """Factors that make eigenvector components dimensionless angles: one row per root of
-    ``lam``, one column per variable. Velocities over V0, positions times g/V0^2 (g dh/V0^2
-    ~ dV/V0), rates over |lambda| (rates and angles are not comparable at lambda = 0, so a
-    neutral root's rates are taken as they are), each in SI/radians."""
-    fixed = np.where(layout.velocity, 1.0 / reference_speed,
-                     np.where(layout.position, STANDARD_GRAVITY / reference_speed**2, 1.0))
+    ``lam`` (``reference_speed``: its point's V0), one column per variable. Velocities over
+    V0, positions times g/V0^2 (g dh/V0^2 ~ dV/V0), rates over |lambda| (rates and angles
+    are not comparable at lambda = 0, so a neutral root's rates are taken as they are),
+    each in SI/radians."""
+    v0 = reference_speed[:, None]
+    fixed = np.where(layout.velocity[None, :], 1.0 / v0,
+                     np.where(layout.position[None, :], STANDARD_GRAVITY / v0**2, 1.0))
     magnitude = np.where(neutral, 1.0, np.abs(lam))
     per_root = np.where(layout.rate[None, :] & ~neutral[:, None], 1.0 / magnitude[:, None],
                         1.0)
-    return per_root * (fixed * layout.unit_factor)[None, :]
+    return per_root * (fixed * layout.unit_factor[None, :])
 
 
 def _contents(scaled: np.ndarray, layout: _Layout, neutral: np.ndarray
-              ) -> list[dict[str, float]]:
+              ) -> tuple[list[dict[str, float]], np.ndarray]:
     """Share of each row's dimensionless eigenvector (``scaled``, magnitudes) in each group
     (sums to 1), the groups in the order of the variables; positions only for neutral
-    roots (the others drift along)."""
+    roots (the others drift along). Also, as an array (rows x :data:`NAMING_GROUPS`,
+    0 for a group without variables), the shares among the moving groups."""
     sums = scaled**2 @ layout.members
-    moving = sums[:, layout.moving_groups]
     tables = []
-    for part in (moving, sums):
+    for part in (sums[:, layout.moving_groups], sums):
         total = part.sum(axis=1, keepdims=True)
-        tables.append(np.divide(part, total, out=part.copy(), where=total > 0).tolist())
+        tables.append(np.divide(part, total, out=part.copy(), where=total > 0))
     keys = ([layout.groups[c] for c in layout.moving_groups.tolist()], list(layout.groups))
-    return [dict(zip(keys[still], tables[still][i], strict=True))
-            for i, still in enumerate(neutral.tolist())]
+    moving = [keys[0].index(g) if g in keys[0] else -1 for g in NAMING_GROUPS]
+    shares = np.where(np.array(moving) >= 0, tables[0][:, moving], 0.0)
+    lists = [t.tolist() for t in tables]
+    return [dict(zip(keys[still], lists[still][i], strict=True))
+            for i, still in enumerate(neutral.tolist())], shares
 
 
 def _reference_speed(a: np.ndarray, states: Sequence[str], units: dict[str, str]) -> float:
@@ -381,24 +396,87 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
     a = _check(A, states)
     names, mapping, units, v0 = _variables(a, states, dict(units or {}), reference_speed,
                                            attitude, motion)
+    return _classify(a[None], mapping[None], np.array([v0]), states, names, units,
+                     zero_tol)[0]
+
+
+def modes_of_many(models: Sequence[Any], zero_tol: float = ZERO_TOL) -> list[list[Mode]]:
+    """The classified modes of many linear models at once, as :func:`modes_of` names them.
+
+    Models with the same states, units and kind of motion map (a sweep's) are
+    classified together: one stacked eigen-decomposition, spectral norms and
+    vectorised naming arithmetic for all their points; the names and numbers are
+    those of :func:`modes_of` for each model alone.
+
+    Parameters
+    ----------
+    models : :class:`symfd.linearize.LinearModel` objects (or any with ``A``,
+        ``states``, ``units``, ``motion``, ``reference_speed`` and ``x0``)
+    zero_tol : |lambda| <= zero_tol * ||A||_2 is a neutral root
+
+    Returns
+    -------
+    list of list of Mode
+        Per model, its modes in the order of :func:`modes_of`.
+    """
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    prepared = []
+    for i, lm in enumerate(models):
+        states, units, motion = list(lm.states), dict(lm.units), getattr(lm, "motion", None)
+        attitude = None if motion is not None else (lm.x0.get("phi", 0.0),
+                                                    lm.x0.get("theta", 0.0))
+        speed = None if motion is not None else lm.reference_speed
+        try:
+            a = _check(lm.A, states)
+            names, mapping, var_units, v0 = _variables(a, states, units, speed, attitude,
+                                                       motion)
+        except ModelError as err:
+            raise ModelError(f"linear model {i}: {err}") from None
+        prepared.append((a, mapping, v0))
+        key = (tuple(states), tuple(names), tuple(sorted(var_units.items())))
+        groups.setdefault(key, []).append(i)
+    out: list[list[Mode]] = [[] for _ in models]
+    for (states, names, units), members in groups.items():
+        stack, maps, speeds = (np.array([prepared[i][k] for i in members]) for k in range(3))
+        for i, modes in zip(members, _classify(stack, maps, speeds, states, list(names),
+                                               dict(units), zero_tol), strict=True):
+            out[i] = modes
+    return out
+
+
+def _classify(a: np.ndarray, mapping: np.ndarray, v0: np.ndarray, states: Sequence[str],
+              names: Sequence[str], units: dict[str, str], zero_tol: float
+              ) -> list[list[Mode]]:
+    """The named modes of a stack of state matrices ``a`` (points x n x n) with the maps
+    ``mapping`` (points x variables x n) to the variables ``names`` and their V0 ``v0``."""
     if not zero_tol >= 0:
         raise ModelError(f"zero_tol = {zero_tol!r}: expected a non-negative tolerance")
+    if not a.shape[1]:
+        return [[] for _ in range(a.shape[0])]
     a_norm, map_norm = _norm2(a), _norm2(mapping)
-    lam, vecs, pair = _roots(a)
-    neutral = np.abs(lam) <= zero_tol * a_norm
-    vecs = _refined(a, lam, vecs, neutral, a_norm)
-    images = (mapping @ vecs).T  # one row per root
-    moves = _norms(images, 1) > UNSEEN_TOL * map_norm * _norms(vecs, 0)
-    images = images * moves[:, None]  # no motion: moves only what the map does not see
+    lam, vecs, pair, valid = _roots(a)
+    neutral = np.abs(lam) <= zero_tol * a_norm[:, None]
+    count = np.count_nonzero(valid, axis=1)
+    vecs = _refined(a, lam, vecs, valid & ~neutral, a_norm, count)
+    images = _products(mapping, vecs, count)  # points x variables x roots
+    moves = _norms(images, 1) > UNSEEN_TOL * map_norm[:, None] * _norms(vecs, 1)
+    images = images * moves[:, None, :]  # no motion: moves only what the map does not see
+    point = np.nonzero(valid)[0]
+    lam, pair, neutral = lam[valid], pair[valid], neutral[valid]
+    images, vecs = images.transpose(0, 2, 1)[valid], vecs.transpose(0, 2, 1)[valid]
     layout = _layout(tuple(names), tuple(sorted(units.items())))
-    scales = _scales(layout, lam, v0, neutral)
-    modes = _modes(lam, pair, images, scales, names, layout, neutral)
-    own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping), states,
+    scales = _scales(layout, lam, v0[point], neutral)
+    contents, shares = _contents(np.abs(images) * scales, layout, neutral)
+    wn = np.array([abs(root) for root in lam.tolist()])  # Python's |z|: numpy's differs in ulps
+    mode_names = _names(point, wn, pair, neutral, shares)
+    own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping)[point],
                   neutral)
-    _name_modes(modes)
-    for i, state in own.items():  # an engine or actuator mode: named by its state
-        modes[i].name, modes[i].dominant_states = state, [state]
-    return modes
+    for i in np.flatnonzero(own >= 0).tolist():  # an engine or actuator mode: its state
+        mode_names[i] = states[own[i]]
+    modes = _modes(lam, wn, pair, images, scales, names, layout, neutral, contents,
+                   mode_names, own >= 0)
+    bounds = np.cumsum(count).tolist()
+    return [modes[start:end] for start, end in zip([0, *bounds[:-1]], bounds, strict=True)]
 
 
 def _norms(m: np.ndarray, axis: int) -> np.ndarray:
@@ -407,31 +485,44 @@ def _norms(m: np.ndarray, axis: int) -> np.ndarray:
     return np.sqrt(np.add.reduce((m.conj() * m).real, axis=axis))
 
 
-def _norm2(m: np.ndarray) -> float:
-    """The spectral norm (largest singular value), 0 for an empty matrix."""
-    return float(np.linalg.svd(m, compute_uv=False)[0]) if m.size else 0.0
+def _products(m: np.ndarray, v: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``m[i] @ v[i]`` for every point ``i``, over its ``count[i]`` roots (columns; zeros
+    beyond), each a plain matrix product: a stacked or padded product rounds otherwise,
+    so that a point's figures would depend on the points beside it."""
+    out = np.zeros((m.shape[0], m.shape[1], v.shape[2]), dtype=complex)
+    for i, k in enumerate(count.tolist()):
+        out[i, :, :k] = m[i] @ np.ascontiguousarray(v[i, :, :k])
+    return out
 
 
-def _own_states(states: Sequence[str], mapping: np.ndarray) -> list[int]:
-    """States that move no motion variable and are not positions (engine, actuators)."""
-    if mapping.shape[1] != len(states):
-        return []
-    moved: list[bool] = np.any(mapping, axis=0).tolist()
-    return [i for i, s in enumerate(states) if s not in POSITION_STATES and not moved[i]]
+def _norm2(m: np.ndarray) -> np.ndarray:
+    """The spectral norms (largest singular values) of a stack of matrices, 0 for empty
+    ones."""
+    if not m.size:
+        return np.zeros(m.shape[0])
+    return np.linalg.svd(m, compute_uv=False)[:, 0]
 
 
-def _owners(vecs: np.ndarray, motion: np.ndarray, unseen: Sequence[int],
-            states: Sequence[str], neutral: np.ndarray) -> dict[int, str]:
-    """Root index -> the own state (see :func:`_own_states`) that dominates its mode, where
-    one does: its magnitude (per unit of its own) exceeds every scaled motion variable's
-    (``motion``: the scaled magnitudes, one row per root)."""
-    if not unseen:
-        return {}
-    own = np.abs(vecs[list(unseen)])  # own states x roots
-    top = np.argmax(own, axis=0)
-    largest = own[top, np.arange(own.shape[1])]
-    return {i: states[unseen[top[i]]] for i in range(len(neutral))
-            if not neutral[i] and largest[i] > np.max(motion[i], initial=0.0)}
+def _own_states(states: Sequence[str], mapping: np.ndarray) -> np.ndarray:
+    """Per point (rows), the states that move no motion variable and are not positions
+    (engine, actuators)."""
+    position = np.array([s in POSITION_STATES for s in states], dtype=bool)
+    return ~np.any(mapping, axis=1) & ~position[None, :]
+
+
+def _owners(vecs: np.ndarray, motion: np.ndarray, own: np.ndarray, neutral: np.ndarray
+            ) -> np.ndarray:
+    """Per root, the index of the own state (see :func:`_own_states`; ``own``: per root,
+    those of its point) that dominates its mode, -1 where none does: its magnitude (per
+    unit of its own) exceeds every scaled motion variable's (``motion``: the scaled
+    magnitudes, one row per root; ``vecs``: the eigenvectors, one row per root)."""
+    if not own.any():
+        return np.full(len(neutral), -1)
+    magnitude = np.where(own, np.abs(vecs), -1.0)
+    top = np.argmax(magnitude, axis=1)
+    largest = magnitude[np.arange(len(top)), top]
+    owned = ~neutral & (largest > np.max(motion, axis=1, initial=0.0))
+    return np.where(owned, top, -1)
 
 
 def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
@@ -454,43 +545,73 @@ def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
     return names, mapping, units, v0
 
 
-def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Roots (a pair as its upper root), their eigenvectors (columns) and which are pairs,
-    fastest first."""
+def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per point of the stack ``a``: its roots (a pair as its upper root) fastest first,
+    their eigenvectors (columns), which are pairs and which entries are roots (a point
+    with pairs has fewer roots than states; its rows end in padding)."""
     lam, vecs = np.linalg.eig(a)
-    values = lam.tolist()
-    scale = max(1.0, max(map(abs, values), default=0.0))
-    distance = np.abs(lam[None, :] - np.conj(lam)[:, None]).tolist()  # |lam_j - conj(lam_i)|
+    # complex even where a stack has real roots only: a point's arithmetic (complex
+    # division rounds unlike real) must not depend on the points beside it
+    lam, vecs = lam.astype(complex), vecs.astype(complex)
+    size = np.abs(lam)
+    scale = np.maximum(1.0, np.max(size, axis=1))
+    complex_root = (np.abs(lam.imag) > 1e-12 * scale[:, None]).tolist()
+    distance = np.abs(lam[:, None, :] - np.conj(lam)[:, :, None])  # |lam_j - conj(lam_i)|
+    tolerance = (1e-6 * np.maximum(1.0, size)).tolist()
+    keep = np.zeros(lam.shape, dtype=int)
+    pair = np.zeros(lam.shape, dtype=bool)
+    count = np.zeros(lam.shape[0], dtype=int)
+    for p, (order, gaps, tol, cplx) in enumerate(zip(
+            np.argsort(-size, axis=1).tolist(), distance.tolist(), tolerance, complex_root,
+            strict=True)):
+        kept, paired = _pairs(order, gaps, tol, cplx)
+        count[p] = len(kept)
+        keep[p, :count[p]], pair[p, :count[p]] = kept, paired
+    points = np.arange(lam.shape[0])[:, None]
+    roots = lam[points, keep]
+    vectors = vecs[points[:, :, None], np.arange(lam.shape[1])[None, :, None], keep[:, None, :]]
+    lower = roots.imag < 0
+    return (np.where(lower, np.conj(roots), roots),
+            np.where(lower[:, None, :], np.conj(vectors), vectors), pair,
+            np.arange(lam.shape[1])[None, :] < count[:, None])
+
+
+def _pairs(order: list[int], distance: list[list[float]], tolerance: list[float],
+           complex_root: list[bool]) -> tuple[list[int], list[bool]]:
+    """The roots kept (in ``order``, fastest first) and whether each is paired: a complex
+    root with the unused root nearest to its conjugate (``distance[i][j]``: from root j to
+    the conjugate of root i; the first of equals) if nearer than ``tolerance[i]``."""
+    unused = [True] * len(order)
     keep, pair = [], []
-    unused = [True] * len(values)
-    for i in np.argsort(-np.abs(lam)).tolist():
+    for i in order:
         if not unused[i]:
             continue
         unused[i] = False
-        j = _conjugate(distance[i], unused, abs(values[i])) \
-            if abs(values[i].imag) > 1e-12 * scale else None
-        if j is not None:
-            unused[j] = False
+        best, dist = -1, math.inf
+        if complex_root[i]:
+            for j, d in enumerate(distance[i]):
+                if unused[j] and d < dist:
+                    best, dist = j, d
+        paired = dist < tolerance[i]
+        if paired:
+            unused[best] = False
         keep.append(i)
-        pair.append(j is not None)
-    idx = np.array(keep, dtype=int)
-    lower = lam[idx].imag < 0
-    roots, vectors = lam[idx], vecs[:, idx]
-    return (np.where(lower, np.conj(roots), roots),
-            np.where(lower[None, :], np.conj(vectors), vectors), np.array(pair, dtype=bool))
+        pair.append(paired)
+    return keep, pair
 
 
-def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, neutral: np.ndarray,
-             a_norm: float) -> np.ndarray:
-    """``vecs`` with those of non-neutral roots whose residual exceeds
-    :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of ``A - lam I``."""
-    residual = _norms(a @ vecs - vecs * lam[None, :], 0) / _norms(vecs, 0)
-    bad = np.flatnonzero(~neutral & (residual > EIGENVECTOR_TOL * a_norm))
-    if bad.size == 0:
+def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, moving: np.ndarray,
+             a_norm: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``vecs`` (per point, columns; ``count`` roots) with those of ``moving`` roots whose
+    residual exceeds :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of
+    ``A - lam I``."""
+    residual = _norms(_products(a, vecs, count) - vecs * lam[:, None, :], 1) / _norms(vecs, 1)
+    bad = np.argwhere(moving & (residual > EIGENVECTOR_TOL * a_norm[:, None]))
+    if not bad.size:
         return vecs
     out = vecs.copy()
-    for i in bad:
-        out[:, i] = _null_vector(a, complex(lam[i]), vecs[:, i])
+    for p, i in bad.tolist():
+        out[p, :, i] = _null_vector(a[p], complex(lam[p, i]), vecs[p, :, i])
     return out
 
 
@@ -510,25 +631,17 @@ def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
     return float(np.linalg.norm(a @ vec - lam * vec) / np.linalg.norm(vec))
 
 
-def _conjugate(distance: list[float], unused: list[bool], size: float) -> int | None:
-    """The unused root nearest to the conjugate of a root of magnitude ``size``
-    (``distance[j]``: from root j to that conjugate; the first of equals), if near enough."""
-    best, dist = None, math.inf
-    for j, d in enumerate(distance):
-        if unused[j] and d < dist:
-            best, dist = j, d
-    return best if dist < 1e-6 * max(1.0, size) else None
-
-
-def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.ndarray,
-           names: Sequence[str], layout: _Layout, neutral: np.ndarray) -> list[Mode]:
-    """The (still unnamed) modes of the roots ``lam`` from their eigenvectors' images
-    (rows) and the variables' ``scales`` (rows), all roots at once."""
-    if not lam.size:
-        return []
+def _modes(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, images: np.ndarray,
+           scales: np.ndarray,
+           names: Sequence[str], layout: _Layout, neutral: np.ndarray,
+           contents: list[dict[str, float]], mode_names: list[str], owned: np.ndarray
+           ) -> list[Mode]:
+    """The modes of the roots ``lam`` (magnitudes ``wn``) from their eigenvectors' images
+    (rows), the
+    variables' ``scales`` (rows), their ``contents`` and names, all roots at once; an
+    ``owned`` root's dominant state is its name."""
     dimensionless = images * scales
     size = np.abs(dimensionless)
-    contents = _contents(np.abs(images) * scales, layout, neutral)
     mags = np.where(layout.drifting[None, :] & ~neutral[:, None], 0.0, size)  # x, y drift
     rows = np.arange(len(lam))
     k = np.argmax(size, axis=1)
@@ -542,113 +655,148 @@ def _modes(lam: np.ndarray, pair: np.ndarray, images: np.ndarray, scales: np.nda
     norms = _norms(relative, 1)
     norms[unseen] = 1.0
     vectors = relative / norms[:, None]
-    magnitude, phase = np.abs(normalised).tolist(), np.angle(normalised).tolist()
+    size = np.abs(normalised)
+    # phases in (-pi, pi] whatever the sign of a zero imaginary part (-pi for -0.0); an
+    # exact zero has no phase: 0, not the pi of a zero's sign left by round-off
+    phase = np.angle(normalised)
+    phase = np.where(size > 0, np.where(phase == -math.pi, math.pi, phase), 0.0)
+    shapes = _ShapeTable(tuple(names), size, phase)
     top = np.max(mags, axis=1, initial=0.0)
     dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
-    return [_mode(root, paired, still,
-                  dict(zip(names, zip(magnitude[i], phase[i], strict=True), strict=True)),
-                  [s for s, d in zip(names, dominant[i], strict=True) if d], contents[i],
-                  vectors[i])
-            for i, (root, paired, still) in enumerate(zip(lam.tolist(), pair.tolist(),
-                                                          neutral.tolist(), strict=True))]
+    figures = _figures(lam, wn, pair, neutral)
+    return [Mode(mode_names[i], root, *fig, ModeShape(shapes, i),
+                 [mode_names[i]] if mine else list(compress(names, dominant[i])),
+                 contents[i], vectors[i])
+            for i, (root, fig, mine) in enumerate(zip(_eigenvalues(lam, pair), figures,
+                                                      owned.tolist(), strict=True))]
 
 
-def _mode(lam: complex, pair: bool, neutral: bool, shape: dict[str, tuple[float, float]],
-          dominant: list[str], content: dict[str, float], vector: np.ndarray) -> Mode:
-    wn = abs(lam)
-    moving = not neutral
-    return Mode(
-        name="neutral" if neutral else "",
-        eigenvalues=(lam, lam.conjugate()) if pair else (lam,),
-        natural_frequency=wn, damping_ratio=float(-lam.real / wn) if moving else math.nan,
-        period=float(2 * math.pi / lam.imag) if pair and moving else None,
-        time_constant=float(1.0 / abs(lam.real)) if moving and not pair else None,
-        time_to_half=float(math.log(2) / -lam.real) if lam.real < 0 and moving else None,
-        time_to_double=float(math.log(2) / lam.real) if lam.real > 0 and moving else None,
-        stable=bool(lam.real < 0) if moving else None, shape=shape, dominant_states=dominant,
-        content=content, vector=vector)
+def _eigenvalues(lam: np.ndarray, pair: np.ndarray) -> list[tuple[complex, ...]]:
+    """Per root, the root or the complex pair (upper first)."""
+    return [(root, root.conjugate()) if paired else (root,)
+            for root, paired in zip(lam.tolist(), pair.tolist(), strict=True)]
 
 
-def _share(mode: Mode, *groups: str) -> float:
-    content = mode.content
-    return sum([content.get(g, 0.0) for g in groups])
+_Figures = tuple[float, float, float | None, float | None, float | None, float | None,
+                 bool | None]
 
 
-def _family(mode: Mode) -> str:
-    lon, lat = _share(mode, *LONGITUDINAL_GROUPS), _share(mode, *LATERAL_GROUPS)
-    if lon + lat < 0.5:  # not an aircraft's states: name the kind of motion only
-        return "other"
-    if min(lon, lat) > 0.25 * max(lon, lat):
-        return "coupled"
-    return "longitudinal" if lon >= lat else "lateral"
+def _figures(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray
+             ) -> list[_Figures]:
+    """Per root (magnitudes ``wn``): omega_n, zeta, period, time constant, time to half
+    and to double, stable (see :class:`Mode`; None where a figure does not apply, zeta NaN
+    for a neutral root)."""
+    re, im = lam.real, lam.imag
+    moving = ~neutral
+    with np.errstate(divide="ignore", invalid="ignore"):
+        columns = [
+            (wn, None), (np.where(moving, -re / wn, math.nan), None),
+            (2 * math.pi / im, pair & moving), (1.0 / np.abs(re), moving & ~pair),
+            (LN2 / -re, (re < 0) & moving), (LN2 / re, (re > 0) & moving), (re < 0, moving)]
+        lists = [v.tolist() if m is None else
+                 [x if keep else None for x, keep in zip(v.tolist(), m.tolist(), strict=True)]
+                 for v, m in columns]
+    return cast(list[_Figures], list(zip(*lists, strict=True)))
 
 
-def _name_modes(modes: Sequence[Mode]) -> None:
-    """Name the non-neutral modes by family, then by the family's structure."""
-    families: dict[str, list[Mode]] = {"longitudinal": [], "lateral": []}
-    for m in modes:
-        if m.name == "neutral":
+class _ShapeTable:
+    """The shapes of many modes: variable names, magnitudes and phases (one row per mode)."""
+
+    __slots__ = ("index", "magnitude", "names", "phase")
+
+    def __init__(self, names: tuple[str, ...], magnitude: np.ndarray, phase: np.ndarray):
+        self.names, self.magnitude, self.phase = names, magnitude, phase
+        self.index = {n: j for j, n in enumerate(names)}
+
+
+class ModeShape(Mapping[str, tuple[float, float]]):
+    """A mode's shape, variable -> (magnitude, phase [rad]) (see :class:`Mode`): a
+    read-only mapping over one row of the shapes of all modes classified together."""
+
+    __slots__ = ("_row", "_table")
+
+    def __init__(self, table: _ShapeTable, row: int) -> None:
+        self._table, self._row = table, row
+
+    def __getitem__(self, name: str) -> tuple[float, float]:
+        j = self._table.index[name]
+        return (float(self._table.magnitude[self._row, j]),
+                float(self._table.phase[self._row, j]))
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._table.names)
+
+    def __len__(self) -> int:
+        return len(self._table.names)
+
+    def __repr__(self) -> str:
+        return repr(dict(self.items()))
+
+
+NAMES = ("neutral", "oscillation", "aperiodic", "coupled", "short_period", "phugoid",
+         "height", "short_period_split", "speed", "dutch_roll_split", "roll", "spiral",
+         "heading", "roll_spiral", "dutch_roll")
+"""The names :func:`classify_modes` gives (besides the own states' names)."""
+_CODE = {name: code for code, name in enumerate(NAMES)}
+
+
+def _names(point: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
+           shares: np.ndarray) -> list[str]:
+    """The names of the roots (magnitudes ``wn``) of the points ``point`` from their
+    ``shares`` of :data:`NAMING_GROUPS` (rows): by family and content, all roots at once,
+    then by the family's structure at each point (see the module docstring)."""
+    speed, aoa, pitch, height, sideslip, roll, yaw = shares.T
+    lon, lat = speed + aoa + pitch + height, sideslip + roll + yaw
+    other = lon + lat < 0.5  # not an aircraft's states: name the kind of motion only
+    coupled = np.minimum(lon, lat) > 0.25 * np.maximum(lon, lat)
+    led = sideslip >= 0.1 * np.maximum(roll, yaw)  # a real root led by sideslip
+    turn = (aoa < 0.05) & (lat >= 0.1)  # attitude without angle of attack: a turn's slow modes
+    lon_real = np.where(height >= 0.2, _CODE["height"], np.where(turn, _CODE["coupled"], np.where(
+        aoa + pitch >= speed, _CODE["short_period_split"], _CODE["speed"])))
+    longitudinal = np.where(pair, np.where(aoa >= speed, _CODE["short_period"],
+                                           _CODE["phugoid"]), lon_real)
+    lateral = np.where(pair, _CODE["roll_spiral"], np.where(led, _CODE["dutch_roll_split"],
+                                                            np.where(roll >= yaw, _CODE["roll"],
+                                                                     _CODE["spiral"])))
+    aircraft = np.where(coupled, _CODE["coupled"], np.where(lon >= lat, longitudinal, lateral))
+    out = np.where(neutral, _CODE["neutral"], np.where(other, np.where(
+        pair, _CODE["oscillation"], _CODE["aperiodic"]), aircraft)).tolist()
+    kind = np.where(neutral | other | coupled, -1, np.where(
+        lon >= lat, np.where(pair, 0, -1), np.where(pair, 2, np.where(led, -1, 1))))
+    _structure(out, point, kind, wn, sideslip, roll, lat)
+    return [NAMES[code] for code in out]
+
+
+def _structure(out: list[int], point: np.ndarray, kind: np.ndarray, wn: np.ndarray,
+               sideslip: np.ndarray, roll: np.ndarray, lat: np.ndarray) -> None:
+    """Rename by structure at each point: of its longitudinal oscillations (``kind`` 0)
+    the fastest is the short period and the slowest the phugoid when there are two or
+    more; of its lateral real roots not led by sideslip (1) the fastest is the roll, the
+    next the spiral, slower ones heading; of its lateral oscillations (2) the one with the
+    largest sideslip share is the Dutch roll beside another oscillation or two real roots,
+    or when its sideslip share is at least 0.01 of its roll share."""
+    members = np.flatnonzero(kind >= 0)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, p, k in zip(members.tolist(), point[members].tolist(), kind[members].tolist(),
+                       strict=True):
+        groups.setdefault((p, k), []).append(i)
+    speed = (-wn).tolist()
+    for (p, k), roots in groups.items():
+        if k == 2:
+            ratio = (-sideslip[roots] / lat[roots]).tolist()
+            first = roots[min(range(len(roots)), key=ratio.__getitem__)]
+            if (len(roots) >= 2 or len(groups.get((p, 1), ())) >= 2
+                    or sideslip[first] >= 0.01 * roll[first]):
+                out[first] = _CODE["dutch_roll"]
             continue
-        family = _family(m)
-        if family == "other":
-            m.name = "oscillation" if m.oscillatory else "aperiodic"
-        elif family == "coupled":
-            m.name = "coupled"
-        else:
-            families[family].append(m)
-    _name_longitudinal(families["longitudinal"])
-    _name_lateral(families["lateral"])
-
-
-def _by_speed(modes: Sequence[Mode]) -> list[Mode]:
-    return sorted(modes, key=lambda m: -m.natural_frequency)
-
-
-def _name_longitudinal(modes: Sequence[Mode]) -> None:
-    pairs = _by_speed([m for m in modes if m.oscillatory])
-    for m in pairs:
-        m.name = "short_period" if _share(m, "aoa") >= _share(m, "speed") else "phugoid"
-    if len(pairs) >= 2:  # the textbook pair of oscillations: the faster is the short period
-        pairs[0].name, pairs[-1].name = "short_period", "phugoid"
-    for m in modes:
-        if m.oscillatory:
+        if len(roots) < 2:
             continue
-        if _share(m, "height") >= 0.2:
-            m.name = "height"
-        elif _share(m, "aoa") < 0.05 and _share(m, *LATERAL_GROUPS) >= 0.1:
-            m.name = "coupled"  # attitude without angle of attack: a turn's slow modes
-        elif _share(m, "aoa", "pitch") >= _share(m, "speed"):
-            m.name = "short_period_split"
+        ordered = sorted(roots, key=speed.__getitem__)  # stable: ties in root order
+        if k == 0:  # the textbook pair of oscillations: the faster is the short period
+            out[ordered[0]], out[ordered[-1]] = _CODE["short_period"], _CODE["phugoid"]
         else:
-            m.name = "speed"
-
-
-def _sideslip_led(mode: Mode) -> bool:
-    return _share(mode, "sideslip") >= 0.1 * max(_share(mode, "roll"), _share(mode, "yaw"))
-
-
-def _name_lateral(modes: Sequence[Mode]) -> None:
-    reals = [m for m in modes if not m.oscillatory]
-    for m in reals:
-        if _sideslip_led(m):
-            m.name = "dutch_roll_split"
-    roll_spiral = _by_speed([m for m in reals if not _sideslip_led(m)])
-    if len(roll_spiral) == 1:
-        m = roll_spiral[0]
-        m.name = "roll" if _share(m, "roll") >= _share(m, "yaw") else "spiral"
-    elif roll_spiral:
-        roll_spiral[0].name, roll_spiral[1].name = "roll", "spiral"
-        for m in roll_spiral[2:]:
-            m.name = "heading"
-    pairs = sorted((m for m in modes if m.oscillatory),
-                   key=lambda m: -_share(m, "sideslip") / _share(m, *LATERAL_GROUPS))
-    for m in pairs:
-        m.name = "roll_spiral"
-    if not pairs:
-        return
-    structural = len(pairs) >= 2 or len(roll_spiral) >= 2
-    if structural or _share(pairs[0], "sideslip") >= 0.01 * _share(pairs[0], "roll"):
-        pairs[0].name = "dutch_roll"
+            for rank, i in enumerate(ordered):
+                out[i] = _CODE[("roll", "spiral")[rank] if rank < 2 else "heading"]
 
 
 def modes_of(lm: Any) -> list[Mode]:
@@ -702,11 +850,15 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
 
     if not sequence:
         return []
-    features = [_Features.of(list(modes)) for modes in sequence]
-    tracks: list[list[Mode | None]] = [[m] for m in sequence[0]]
+    lists = [list(modes) for modes in sequence]
+    everything = _Features.of([m for modes in lists for m in modes])
+    bounds = np.cumsum([0, *map(len, lists)]).tolist()
+    features = [everything.part(start, end) for start, end in zip(bounds, bounds[1:],
+                                                                  strict=False)]
+    tracks: list[list[Mode | None]] = [[m] for m in lists[0]]
     last = list(range(len(tracks)))  # per track, its mode's index at the previous point or -1
-    for i in range(1, len(sequence)):
-        cur = list(sequence[i])
+    for i in range(1, len(lists)):
+        cur = lists[i]
         cost = 1.0 - features[i - 1].similarities(last, features[i])
         rows, cols = linear_sum_assignment(cost)
         for track in tracks:
@@ -723,8 +875,8 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
 
 @dataclass(frozen=True)
 class _Features:
-    """What tracking compares of the modes at one point: their dimensionless vectors
-    (rows; zero where a mode has none) and kinds."""
+    """What tracking compares of modes (one point's, or all points' in a row): their
+    dimensionless vectors (rows; zero where a mode has none) and kinds."""
 
     vectors: np.ndarray
     has_vector: np.ndarray
@@ -739,6 +891,11 @@ class _Features:
         flags = np.array([(m.vector is not None, m.oscillatory, m.name == "neutral")
                           for m in modes], dtype=bool).reshape(len(modes), 3)
         return cls(vectors, flags[:, 0], flags[:, 1], flags[:, 2])
+
+    def part(self, start: int, end: int) -> _Features:
+        """The features of the modes ``start:end``."""
+        return _Features(self.vectors[start:end], self.has_vector[start:end],
+                         self.oscillatory[start:end], self.neutral[start:end])
 
     def similarities(self, index: Sequence[int], cur: _Features) -> np.ndarray:
         """|cosine| of this point's modes ``index`` (-1: none) with the modes of ``cur``;
