@@ -122,6 +122,14 @@ def resolve_ratios(results: Sequence[Result]) -> None:
 
 
 # ----------------------------------------------------------------------------- timing
+def _compiled_path_ready() -> None:
+    """Let the background compilations the warm-up started finish, so that the timed
+    calls are of the compiled path and do not share the processor with the compiler."""
+    from symfd.compiled import wait_for_compilations
+
+    wait_for_compilations()
+
+
 def measure(fn: Callable[[], Any], repeats: int, number: int = 1, warmup: int = 1,
             setup: Callable[[], Any] | None = None) -> list[float]:
     """Time per call of ``fn()`` in each of ``repeats`` batches of ``number`` calls [s].
@@ -132,6 +140,7 @@ def measure(fn: Callable[[], Any], repeats: int, number: int = 1, warmup: int = 
     """
     for _ in range(warmup):
         fn()
+    _compiled_path_ready()
     times = []
     for _ in range(repeats):
         if setup is not None:
@@ -159,6 +168,7 @@ def measure_each(fn: Callable[[], Any], repeats: int, warmup: int = 0) -> tuple[
     """
     for _ in range(warmup):
         fn()
+    _compiled_path_ready()
     times, values = [], []
     for _ in range(repeats):
         start = time.perf_counter()

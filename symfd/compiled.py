@@ -23,8 +23,9 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 import casadi as ca
 import numpy as np
@@ -123,15 +124,28 @@ def compiled(fun: ca.Function, model_hash: str, build: bool = True) -> ca.Functi
         The external function of the same name, inputs and outputs; ``fun`` when
         no compiler is available or compilation fails.
     """
+    return _load(fun, *_source(fun, model_hash), build)
+
+
+def _source(fun: ca.Function, model_hash: str) -> tuple[str, Path, str | None]:
+    """The generated C of ``fun``, its library's cache path and the compiler (None: no C
+    for this function, or no compiler)."""
     cc = compiler()
     if cc is None or fun.class_name() not in _GENERATED_CLASSES:
-        return fun
+        return "", Path(), None
     source = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
     source.add(fun)
     text = source.dump()
     digest = hashlib.sha256("\n".join([model_hash, ca.CasadiMeta.version(), text]).encode())
-    key = digest.hexdigest()
-    library = cache_dir() / f"{fun.name()}-{key[:32]}.so"
+    return text, cache_dir() / f"{fun.name()}-{digest.hexdigest()[:32]}.so", cc
+
+
+def _load(fun: ca.Function, text: str, library: Path, cc: str | None, build: bool
+          ) -> ca.Function:
+    """The library of :func:`_source` loaded (compiled first if ``build`` and not cached),
+    or ``fun`` itself."""
+    if cc is None:
+        return fun
     if str(library) in _LOADED:
         return _LOADED[str(library)]
     if not _cached_library(library) and not (build and _build(text, library, cc)):
@@ -141,13 +155,50 @@ def compiled(fun: ca.Function, model_hash: str, build: bool = True) -> ca.Functi
     return loaded
 
 
+class _Compilation:
+    """One compilation running in a daemon thread (the caller goes on with the virtual
+    machine meanwhile; an interpreter exiting does not wait for it)."""
+
+    running: ClassVar[list[_Compilation]] = []
+
+    def __init__(self, fun: ca.Function, model_hash: str) -> None:
+        self.fun = fun
+        self.result: ca.Function | None = None
+        source = _source(fun, model_hash)  # CasADi's code generation in the caller's thread
+        self._thread = threading.Thread(target=self._run, args=source, daemon=True,
+                                        name=f"symfd-compile-{fun.name()}")
+        _Compilation.running.append(self)
+        self._thread.start()
+
+    def _run(self, text: str, library: Path, cc: str | None) -> None:
+        loaded = self.fun
+        try:
+            loaded = _load(self.fun, text, library, cc, True)
+        finally:
+            self.result = loaded
+            _Compilation.running.remove(self)
+
+    def done(self) -> bool:
+        """Whether the compilation has finished (successfully or not)."""
+        return self.result is not None
+
+
+def wait_for_compilations(timeout_s: float | None = None) -> None:
+    """Wait until the compilations started by :class:`BufferedFunction` have finished (for
+    benchmarks and tests that time or check the compiled path)."""
+    for job in list(_Compilation.running):
+        job._thread.join(timeout_s)
+
+
 class BufferedFunction:
     """Low-overhead numeric calls of a casadi.Function through preallocated buffers.
 
     With a ``model_hash`` the function is compiled C (:func:`compiled`):
     loaded at once if the disk cache has it, else compiled after
-    :data:`COMPILE_AFTER` calls, so that one-off trims do not pay the compiler.
-    Not thread-safe: one per owner (a trim problem, a model), which worker processes
+    :data:`COMPILE_AFTER` calls, so that one-off trims do not pay the compiler; the
+    compiler runs in the background and the calls use CasADi's virtual machine until the
+    library is loaded (:func:`wait_for_compilations` waits for it). Not thread-safe: one
+    per owner (a trim problem, a model), which worker processes
     rebuild.
     """
 
@@ -155,12 +206,27 @@ class BufferedFunction:
         self.fun = fun
         self._hash = model_hash
         self._calls = 0
+        self._pending: _Compilation | None = None
         self._args = [np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())]
         self._res = [np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())]
         self._bind(fun if model_hash is None else compiled(fun, model_hash, build=False))
 
+    @property
+    def evaluated(self) -> ca.Function:
+        """The function the calls evaluate: the compiled one once its compilation (started
+        after :data:`COMPILE_AFTER` points, in the background) has finished."""
+        self._adopt()
+        return self._evaluated_fun
+
+    def _adopt(self) -> None:
+        """Bind the compiled function if its background compilation has finished."""
+        if self._pending is not None and self._pending.done():
+            result, self._pending = self._pending.result, None
+            if result is not None and result is not self._evaluated_fun:
+                self._bind(result)
+
     def _bind(self, fun: ca.Function) -> None:
-        self.evaluated = fun
+        self._evaluated_fun = fun
         buffer, self._evaluate = fun.buffer()
         # CasADi's stubs give set_arg/set_res a byte-size argument its SWIG binding
         # refuses; the binding takes the buffer alone.
@@ -175,7 +241,8 @@ class BufferedFunction:
         evaluates (a ``map``-ped Function's width), counted towards :data:`COMPILE_AFTER`."""
         before, self._calls = self._calls, self._calls + points
         if before < COMPILE_AFTER <= self._calls and self._hash is not None:
-            self._bind(compiled(self.fun, self._hash))
+            self._pending = _Compilation(self.fun, self._hash)
+        self._adopt()
         for dst, src in zip(self._args, args, strict=True):
             dst[:] = src
         self._evaluate()

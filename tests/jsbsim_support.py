@@ -4,36 +4,22 @@ JSBSim's trim on a non-rotating spherical planet."""
 
 from __future__ import annotations
 
-import re
-import shutil
 from pathlib import Path
 
 import pytest
 
 from symfd.aircraft.aero import AeroInput
+from symfd.jsbsim import offline_copy
 from symfd.jsbsim.aero import FT, PSF, SLUG
 
 jsbsim = pytest.importorskip("jsbsim")
 
 _IN = 0.0254
-_NETWORK = [r"<!--.*?-->", r"<input\b[^>]*\bport=[^>]*/>", r"<input\b[^>]*\bport=[^>]*>.*?</input>",
-            r"<output\b[^>]*\btype=[^>]*/>", r"<output\b[^>]*\btype=[^>]*>.*?</output>"]
 
 
 def _sandbox(name: str, tmp: Path) -> Path:
     """A copy of the JSBSim root with aircraft ``name`` stripped of sockets and outputs."""
-    root = Path(jsbsim.get_default_root_dir())
-    dst = tmp / "aircraft" / name
-    shutil.copytree(root / "aircraft" / name, dst)
-    xml = dst / f"{name}.xml"
-    text = xml.read_text()
-    for pattern in _NETWORK:
-        text = re.sub(pattern, "", text, flags=re.S)
-    assert "port=" not in text
-    xml.write_text(text)
-    for folder in ("engine", "systems"):
-        (tmp / folder).symlink_to(root / folder)
-    return xml
+    return offline_copy(name, tmp)
 
 
 def _symfd_input(fdm, aircraft) -> tuple[AeroInput, dict]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -430,3 +431,22 @@ def test_three_dimensional_table_is_trilinear_and_clamped(tmp_path):
     high = 10 + (30 - 10) * 0.25 + (0.25) * ((10 - 10) + ((50 - 30) - 0) * 0.25)
     assert at(0.5, 0.5, 5.0) == pytest.approx(0.5 * low + 0.5 * high)
     assert at(0.5, 0.5, 99.0) == pytest.approx(high)
+
+
+def test_offline_copy_has_no_sockets_or_outputs_and_loads(tmp_path):
+    """The 737 declares a socket <input port=...> (JSBSim would open it on load): the
+    offline copy has none, nor file outputs, and JSBSim loads it; an unknown name is one
+    clear error."""
+    from symfd.jsbsim import offline_copy
+
+    root = Path(jsbsim.get_default_root_dir())
+    original = (root / "aircraft" / "737" / "737.xml").read_text()
+    assert re.search(r"<input\b[^>]*\bport=", original)
+    xml = offline_copy("737", tmp_path)
+    text = xml.read_text()
+    assert "port=" not in text and not re.search(r"<output\b[^>]*\btype=", text)
+    fdm = jsbsim.FGFDMExec(str(tmp_path), None)
+    fdm.set_debug_level(0)
+    assert fdm.load_model("737")
+    with pytest.raises(AircraftError, match="unknown JSBSim aircraft 'c999'; expected one of"):
+        offline_copy("c999", tmp_path)

@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symfd.compiled import COMPILE_AFTER, compiler
+from symfd.compiled import COMPILE_AFTER, compiler, wait_for_compilations
 from symfd.eom import build_model
 from symfd.errors import ModelError
 from symfd.linearize import linearize, motion_map
@@ -93,7 +93,9 @@ def test_compiled_linearization_equals_the_virtual_machine(tmp_path, monkeypatch
     point = trim(model, altitude=3050.0, airspeed=50.0)
     first = linearize(model, point)  # CasADi's virtual machine
     for _ in range(COMPILE_AFTER + 1):
-        last = linearize(model, point)  # compiled C once hot
+        linearize(model, point)  # starts the compiler in the background
+    wait_for_compilations()
+    last = linearize(model, point)  # compiled C once built
     assert list(tmp_path.glob("*_linear_point_dense-*.so"))
     for name in "ABCD":
         np.testing.assert_allclose(getattr(last, name), getattr(first, name), rtol=1e-14,

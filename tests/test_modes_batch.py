@@ -18,7 +18,7 @@ import pytest
 from support import model_of
 from test_modes_fast import _assert_equal, reference, reference_tracks
 
-from symfd.compiled import COMPILE_AFTER, compiler
+from symfd.compiled import COMPILE_AFTER, compiler, wait_for_compilations
 from symfd.eom import build_model
 from symfd.errors import ModelError
 from symfd.linearize import BATCH, LinearModel, linearize, linearize_many, longitudinal
@@ -213,6 +213,7 @@ def test_batch_function_is_compiled_after_compile_after_points(tmp_path, monkeyp
         linearize_many(model, points)
     assert not list(tmp_path.glob("*_linear_points_dense-*.so"))
     last = linearize_many(model, points)  # the call that reaches COMPILE_AFTER points
+    wait_for_compilations()  # the compiler ran in the background
     assert list(tmp_path.glob("*_linear_points_dense-*.so"))
     for got, want in zip(linearize_many(model, points), first, strict=True):
         for name in "ABCD":

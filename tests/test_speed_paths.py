@@ -151,7 +151,9 @@ def test_trim_functions_switch_to_compiled_c_after_repeated_calls(models):
     first = problem.solve(spec, solver="newton")
     assert problem._post.evaluated.class_name() == "SXFunction"
     for _ in range(cc.COMPILE_AFTER):
-        last = problem.solve(spec, solver="newton")
+        problem.solve(spec, solver="newton")
+    cc.wait_for_compilations()  # the compiler ran in the background
+    last = problem.solve(spec, solver="newton")
     assert problem._post.evaluated.class_name() == "External"
     assert problem._guesses["level"].evaluated.class_name() == "External"
     assert np.allclose(last.x, first.x, rtol=0, atol=1e-14 * np.maximum(1, abs(first.x)))

@@ -100,7 +100,8 @@ from symfd.jsbsim.propulsion import (
 )
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
 
-__all__ = ["PREFIX", "JSBSimImport", "import_jsbsim", "jsbsim_path", "shipped_aircraft"]
+__all__ = ["PREFIX", "JSBSimImport", "import_jsbsim", "jsbsim_package_root", "jsbsim_path",
+           "shipped_aircraft"]
 
 PREFIX = "jsbsim:"
 """Prefix naming an aircraft of the installed jsbsim package: ``jsbsim:c172x``."""
@@ -150,7 +151,8 @@ class JSBSimImport:
     source: Path
 
 
-def _package_root() -> Path:
+def jsbsim_package_root() -> Path:
+    """The installed jsbsim package's data folder (aircraft, engine, systems)."""
     try:
         import jsbsim
     except ImportError:
@@ -161,7 +163,7 @@ def _package_root() -> Path:
 
 def shipped_aircraft() -> tuple[str, ...]:
     """Names of the aircraft of the installed jsbsim package (``aircraft/<name>/<name>.xml``)."""
-    root = _package_root() / "aircraft"
+    root = jsbsim_package_root() / "aircraft"
     return tuple(sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file()))
 
 
@@ -180,7 +182,7 @@ def jsbsim_path(name_or_path: str | os.PathLike[str]) -> tuple[Path, list[Path]]
         if name not in names:
             raise AircraftError(f"unknown JSBSim aircraft {name!r}; expected one of "
                                 f"{list(names)}")
-        root = _package_root()
+        root = jsbsim_package_root()
         folder = root / "aircraft" / name
         return folder / f"{name}.xml", [folder, folder / "Engines", root / "engine",
                                         root / "systems"]
@@ -190,7 +192,7 @@ def jsbsim_path(name_or_path: str | os.PathLike[str]) -> tuple[Path, list[Path]]
                             "XML file")
     folders = [path.parent, path.parent / "Engines"]
     with contextlib.suppress(AircraftError):  # without jsbsim: the file's folders only
-        folders.extend([_package_root() / "engine", _package_root() / "systems"])
+        folders.extend([jsbsim_package_root() / "engine", jsbsim_package_root() / "systems"])
     return path, folders
 
 
