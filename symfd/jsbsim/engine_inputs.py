@@ -23,6 +23,7 @@ from typing import Any
 from symfd.aircraft.aero import AeroInput
 from symfd.backend import Scalar
 from symfd.jsbsim.fcs import FlightControl, Trace
+from symfd.jsbsim.functions import properties_read
 
 __all__ = ["CHAIN_GOVERNOR_ASSUMPTION", "ENGINE_INPUTS", "EngineInputs", "connect",
            "engine_wiring", "held_mixture_commands", "wiring_assumption"]
@@ -94,10 +95,14 @@ class EngineInputs:
     model : the aerodynamic model whose flight-control chain computes them
         (:class:`~symfd.jsbsim.aero.JSBSimAero`)
     wiring : per engine, input -> property (:func:`engine_wiring`)
+    reads : the properties the engines' own functions read (e.g. a turbine's
+        ``IdleThrust`` table over a chain property), resolved through the chain where
+        the propulsion's air data lack them (:meth:`engine_properties`)
     """
 
     model: Any
     wiring: tuple[dict[str, str], ...]
+    reads: tuple[str, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -118,11 +123,37 @@ class EngineInputs:
         return [{k: values[p] for k, p in w.items()} for w in self.wiring]
 
 
+    def engine_properties(self, inp: AeroInput, props: Mapping[str, Scalar],
+                          record: Trace | None = None) -> dict[str, Scalar]:
+        """The values of :attr:`reads` missing from ``props`` (the propulsion's air data),
+        from the chain, its declared properties and the named functions, at ``inp``."""
+        names = tuple(n for n in self.reads if n not in props)
+        if not names:
+            return {}
+        return self.model.property_values(inp, names, props, engines=False, record=record)
+
+
+def _function_reads(propulsion: Any) -> tuple[str, ...]:
+    """Every property the function trees of the turbines read (none for other engines)."""
+    names: set[str] = set()
+    for engine in propulsion.engines:
+        trees = [getattr(engine, k, None) for k in ("idle", "military")]
+        augmentation = getattr(engine, "augmentation", None)
+        trees.append(None if augmentation is None else augmentation.lookup)
+        names |= {p for tree in trees if tree is not None for p, _ in properties_read(tree)}
+    return tuple(sorted(names))
+
+
 def connect(model: Any, propulsion: Any) -> tuple[dict[str, str], ...]:
     """Give ``propulsion`` (turbines or propeller engines) the inputs that the
-    flight-control chain of ``model`` writes (none without a chain); returns the wiring."""
+    flight-control chain of ``model`` writes and the chain properties its functions read
+    (none without a chain); returns the wiring."""
     if propulsion is None:
         return ()
-    wiring = () if model.fcs is None else engine_wiring(model.fcs, len(propulsion.engines))
-    propulsion.inputs = EngineInputs(model, wiring) if any(wiring) else None
+    if model.fcs is None:
+        propulsion.inputs = None
+        return ()
+    wiring = engine_wiring(model.fcs, len(propulsion.engines))
+    reads = _function_reads(propulsion)
+    propulsion.inputs = EngineInputs(model, wiring, reads) if any(wiring) or reads else None
     return wiring

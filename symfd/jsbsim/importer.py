@@ -383,8 +383,10 @@ def _metrics(root: Node) -> tuple[Geometry, dict[str, float], np.ndarray]:
 
 
 def _declared_constants(root: Node) -> dict[str, float]:
-    """``<property value="...">name</property>`` declarations (JSBSim's initial values)."""
-    out = {}
+    """``<property value="...">name</property>`` declarations (JSBSim's initial values;
+    a section's own declarations without a value are 0, as ``FGModelFunctions::Load``)."""
+    out = {node.text.strip(): 0.0 for section in root.children
+           for node in section.findall("property") if node.text.strip()}
     for node in root.iter():
         if node.tag == "property" and "value" in node.attrib:
             try:
@@ -801,6 +803,7 @@ def _engine_reads(propulsion: Any, inp: AeroInput, record: Trace) -> None:
         air = (propulsion.air(inp) if isinstance(propulsion, PistonPropulsion)
                else propulsion.properties(inp))
         propulsion.inputs(inp, air, record)
+        propulsion.inputs.engine_properties(inp, air, record)
 
 
 def _chain_inputs(chain: FlightControl, referenced: list[str], settings: list[Setting],

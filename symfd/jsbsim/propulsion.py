@@ -140,6 +140,8 @@ class TurbinePropulsion:
                     ) -> list[Scalar]:
         """Each engine's thrust [lbf]; ``overrides`` replaces property values."""
         props = {**self.properties(inp), **(overrides or {})}
+        if self.inputs is not None:
+            props.update(self.inputs.engine_properties(inp, props))
         written = self.inputs(inp, props) if self.inputs is not None else [{} for _ in
                                                                             self.engines]
         return [e.thrust_lbf(props, w["throttle"] if "throttle" in w else inp.controls[THROTTLE])
