@@ -228,3 +228,39 @@ def test_toml_round_trip_keeps_the_engine_wiring(request, tmp_path, pair):
         np.testing.assert_array_equal(np.ravel(getattr(a, key)), np.ravel(getattr(b, key)))
     assert direct.state_derivatives(inp) == written.state_derivatives(inp)
     assert np.ravel(a.thrust)[0] != 0.0
+
+
+@pytest.fixture(scope="module")
+def concorde_chain(tmp_path_factory):
+    """(JSBSim, symfd import with the chain) of the Concorde, whose engines' IdleThrust
+    table looks up fcs/ground-idle, a property its <propulsion> declares (no value: 0)."""
+    tmp = tmp_path_factory.mktemp("concorde")
+    xml = _sandbox("Concorde", tmp)
+    return _fdm(tmp, "Concorde"), import_jsbsim(xml)
+
+
+@pytest.mark.parametrize("h_ft, mach", [(3000.0, 0.3), (30000.0, 0.9)])
+def test_turbine_tables_read_declared_properties(concorde_chain, h_ft, mach):
+    """The Concorde's four turbines, whose IdleThrust reads fcs/ground-idle (resolved as
+    the chain's declared value 0), give JSBSim's FGTurbine::Trim thrust to 1e-9 at
+    throttle commands from idle to military."""
+    fdm, imported = concorde_chain
+    aircraft = imported.aircraft
+    assert "fcs/ground-idle" in aircraft.propulsion.inputs.reads
+    n = len(aircraft.propulsion.engines)
+    g = fdm.get_property_value
+    for command in (0.0, 0.3, 0.8, 1.0):
+        fdm["ic/h-sl-ft"] = h_ft
+        fdm["ic/mach"] = mach
+        fdm["ic/alpha-deg"] = 2.0
+        for i in range(n):
+            fdm[f"fcs/throttle-cmd-norm[{i}]"] = command
+        fdm["propulsion/set-running"] = -1
+        fdm.run_ic()
+        assert g("fcs/ground-idle") == 0.0
+        inp, _ = _symfd_input(fdm, aircraft)
+        inp = type(inp)(**{**inp.__dict__, "controls": {**inp.controls, "throttle": command}})
+        over = {"atmosphere/density-altitude": g("atmosphere/density-altitude")}
+        thrusts = aircraft.propulsion.thrusts_lbf(inp, over)
+        np.testing.assert_allclose(np.asarray(thrusts, dtype=float), [
+            g(f"propulsion/engine[{i}]/thrust-lbs") for i in range(n)], rtol=1e-9)
