@@ -35,6 +35,7 @@ from typing import Any
 
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput, AeroOutput
+from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
 from symfd.jsbsim.fcs import FlightControl, Trace
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
@@ -72,7 +73,9 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     inertial space (no wind, non-rotating Earth); ``aero/alphadot-rad_sec`` and
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
-    reference point's height above the c.g. neglected).
+    reference point's height above the c.g. neglected); the ambient pressure and
+    temperature are those of the density and speed of sound (ideal gas, ``a^2 = gamma p /
+    rho``).
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -95,7 +98,11 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
         "atmosphere/rho-slugs_ft3": inp.density / (SLUG / FT**3),
         "atmosphere/a-fps": inp.speed_of_sound / FT,
         "velocities/vt-kts": inp.airspeed / KT,
+        "atmosphere/P-psf": inp.density * inp.speed_of_sound**2 / GAMMA / PSF,
+        "atmosphere/T-R": inp.speed_of_sound**2 / (GAMMA * R_AIR) * 1.8,
     }
+    for axis in "uvw":  # no wind: the body velocity relative to the Earth is the air's
+        props[f"velocities/{axis}-fps"] = props[f"velocities/{axis}-aero-fps"]
     for axis, rate in (("p", inp.p), ("q", inp.q), ("r", inp.r)):
         for kind in ("aero-rad_sec", "rad_sec"):
             props[f"velocities/{axis}-{kind}"] = rate

@@ -94,6 +94,7 @@ from symfd.jsbsim.propulsion import (
     Augmentation,
     Turbine,
     TurbinePropulsion,
+    reverser_writers,
     thruster_direction,
 )
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
@@ -447,13 +448,16 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
               is not None else 0.0 for k in ("pitch", "yaw")}
     mil = spec.find("milthrust")
     bleed = spec.find("bleed")
+    spools = {k: spec.find(k).number() if spec.find(k) is not None else d for k, d in (
+        ("idlen1", 30.0), ("maxn1", 100.0), ("idlen2", 60.0), ("maxn2", 100.0))}
     return Turbine(name=name, mil_thrust=mil.number() if mil is not None else 0.0,
                    bleed=bleed.number() if bleed is not None else 0.0,
                    idle=tables["IdleThrust"], military=tables["MilThrust"],
                    position=tuple(_to_body(_location(thruster.find("location"), thruster.where)
                                            - rp)),
                    direction=thruster_direction(angles["pitch"], angles["yaw"]),
-                   augmentation=augmentation)
+                   augmentation=augmentation, n1=(spools["idlen1"], spools["maxn1"]),
+                   n2=(spools["idlen2"], spools["maxn2"]))
 
 
 def _augmentation(spec: Node) -> Augmentation | str | None:
@@ -525,6 +529,31 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
     methods = sorted({t.augmentation.method for t in turbines if t.augmentation is not None})
     assumptions.extend(_AFTERBURNER[m] for m in methods)
     return TurbinePropulsion(tuple(turbines), geometry.b / FT, geometry.cbar / FT)
+
+
+def _propulsion_constants(section: Node, chain: FlightControl | None) -> dict[str, float]:
+    """The ``<property>`` declarations of ``<propulsion>`` that the chain does not write, at
+    their ``value`` (default 0, as JSBSim initializes them)."""
+    out = {}
+    for node in section.findall("property"):
+        name = node.text.strip()
+        if chain is None or name not in chain.writers:
+            try:
+                out[name] = float(node.attrib.get("value", 0.0))
+            except ValueError:
+                raise AircraftError(f"{node.where}: <property value=...>: expected a number, "
+                                    f"got {node.attrib['value']!r}") from None
+    return out
+
+
+def _refuse_reversers(chain: FlightControl) -> None:
+    """Refuse a thrust-reverser angle written by the flight-control chain (symfd's
+    turbines hold it at 0, :mod:`symfd.jsbsim.propulsion`)."""
+    written = reverser_writers(chain.writers)
+    if written:
+        writer = chain.components[chain.writers[written[0]][0]]
+        raise UnsupportedConstructError(f"property {written[0]!r} written by the flight "
+                                        "control (thrust reverser)", writer.where)
 
 
 _AFTERBURNER = {
@@ -624,9 +653,7 @@ def _engine_controls(propulsion: Any) -> list[Control]:
 def _engine_reads(propulsion: Any, inp: AeroInput, record: Trace) -> None:
     """Evaluate the chain-written engine inputs at ``inp``, recording what they read."""
     if propulsion is not None and propulsion.inputs is not None:
-        air = (propulsion.air(inp) if isinstance(propulsion, PistonPropulsion)
-               else propulsion.properties(inp))
-        propulsion.inputs(inp, air, record)
+        propulsion.inputs(inp, propulsion.air(inp), record)
 
 
 def _chain_inputs(chain: FlightControl, referenced: list[str], settings: list[Setting],
@@ -720,6 +747,10 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    if isinstance(propulsion, TurbinePropulsion):
+        if chain is not None:
+            _refuse_reversers(chain)
+        propulsion.constants = _propulsion_constants(root.find("propulsion"), chain)
     wiring = (wiring_assumption(engine_wiring(chain, len(propulsion.engines)))
               if chain is not None and propulsion is not None else None)
     if wiring is not None:
@@ -729,8 +760,7 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
         model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
                            constants, control_props, setting_props, geometry.b / FT,
                            geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
-                           tuple(assumptions), chain, engines=propulsion
-                           if isinstance(propulsion, PistonPropulsion) else None)
+                           tuple(assumptions), chain, engines=propulsion)
         connect(model, propulsion)
         return model
 

@@ -15,6 +15,12 @@ off.
 
 which is JSBSim's engine at N2 = idle + T (max - idle), the steady state of its
 spool dynamics (no spool lag: the power is at its target, as in JSBSim's trim).
+The aerodynamics and the flight-control chain may read, per engine ``i``
+(``propulsion/engine[i]/...``, ``propulsion/engine/...`` for engine 0), the steady
+spool speeds ``n1`` and ``n2`` [%] (``idlen1 + T_d (maxn1 - idlen1)``, ``FGTurbine::Run``'s
+targets, defaults 30, 100, 60, 100), ``thrust-lbs`` (the thrust above) and
+``reverser-angle-rad``, 0: ``FGThruster`` sets it only when the property is written
+(:func:`reverser_writers` finds a chain writing it, which the importer refuses).
 ``h_rho``, the density altitude, is the geometric altitude (standard day, the US
 Standard Atmosphere of symfd's models). A ``direct`` thruster applies the thrust
 along its ``<orient>`` (pitch up, yaw right: ``[cos p cos y, cos p sin y, -sin p]``
@@ -24,6 +30,8 @@ in body axes) at its ``<location>``; the moment about the c.g. is ``r x F``.
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -37,10 +45,27 @@ from symfd.jsbsim.xmlsafe import Node
 if TYPE_CHECKING:
     from symfd.jsbsim.engine_inputs import EngineInputs
 
-__all__ = ["THROTTLE", "Augmentation", "Turbine", "TurbinePropulsion"]
+__all__ = ["ENGINE_PROPERTIES", "THROTTLE", "Augmentation", "Turbine", "TurbinePropulsion",
+           "engine_property_names", "reverser_writers"]
 
 THROTTLE = "throttle"
 """Name of the common throttle control [-], 0 idle to 1 military."""
+
+ENGINE_PROPERTIES = ("n1", "n2", "thrust-lbs", "reverser-angle-rad")
+"""The properties of each turbine (``propulsion/engine[i]/<name>``) at steady state."""
+
+
+def engine_property_names(index: int) -> tuple[str, ...]:
+    """The property prefixes of engine ``index`` (engine 0 also without the index)."""
+    base = f"propulsion/engine[{index}]"
+    return (base, "propulsion/engine") if index == 0 else (base,)
+
+
+def reverser_writers(writers: Iterable[str]) -> list[str]:
+    """The thrust-reverser angles (``propulsion/engine[i]/reverser-angle-rad``) among the
+    property names ``writers`` (those a flight-control chain writes)."""
+    return sorted(n for n in writers
+                  if re.fullmatch(r"propulsion/engine(\[\d+\])?/reverser-angle-rad", n))
 
 
 @dataclass(frozen=True)
@@ -55,6 +80,8 @@ class Turbine:
     idle, military : the ``IdleThrust`` and ``MilThrust`` function nodes
     position : thruster location from the aerodynamic reference point, body axes [m]
     direction : unit thrust direction, body axes
+    augmentation : the afterburner, or None
+    n1, n2 : (idle, max) spool speeds [%] (``idlen1``, ``maxn1``, ``idlen2``, ``maxn2``)
     """
 
     name: str
@@ -65,6 +92,14 @@ class Turbine:
     position: tuple[float, float, float]
     direction: tuple[float, float, float]
     augmentation: Augmentation | None = None
+    n1: tuple[float, float] = (30.0, 100.0)
+    n2: tuple[float, float] = (60.0, 100.0)
+
+    def spools(self, throttle: Scalar) -> tuple[Scalar, Scalar]:
+        """Steady-state N1 and N2 [%] at ``throttle`` (its dry part, at most 1)."""
+        dry = bk.where(throttle > 1.0, 1.0, throttle)
+        return (self.n1[0] + dry * (self.n1[1] - self.n1[0]),
+                self.n2[0] + dry * (self.n2[1] - self.n2[0]))
 
     def thrust_lbf(self, props: dict[str, Scalar], throttle: Scalar) -> Scalar:
         """Steady-state thrust [lbf] at the properties ``props`` and ``throttle``
@@ -122,6 +157,9 @@ class TurbinePropulsion:
         self.inputs: EngineInputs | None = None
         """The engine inputs the flight-control chain writes
         (:mod:`symfd.jsbsim.engine_inputs`), or None: the :data:`THROTTLE` control."""
+        self.constants: dict[str, float] = {}
+        """Properties declared in ``<propulsion>`` that nothing writes, at their declared
+        value (JSBSim's default 0), which the engine tables may read."""
 
     @property
     def throttle_max(self) -> float:
@@ -130,20 +168,39 @@ class TurbinePropulsion:
         return 2.0 if any(e.augmentation is not None and e.augmentation.method == 2
                           for e in self.engines) else 1.0
 
-    def properties(self, inp: AeroInput) -> dict[str, Scalar]:
+    def air(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties the engine tables read (JSBSim units)."""
-        props = air_properties(inp, self.b_ft, self.cbar_ft)
+        props: dict[str, Scalar] = {**self.constants,
+                                    **air_properties(inp, self.b_ft, self.cbar_ft)}
         props["atmosphere/density-altitude"] = inp.altitude / FT
         return props
+
+    def _throttles(self, inp: AeroInput, props: dict[str, Scalar]) -> list[Scalar]:
+        """Each engine's throttle position: the chain's, else the :data:`THROTTLE` control."""
+        written = self.inputs(inp, props) if self.inputs is not None else [{} for _ in
+                                                                            self.engines]
+        return [w["throttle"] if "throttle" in w else inp.controls[THROTTLE] for w in written]
 
     def thrusts_lbf(self, inp: AeroInput, overrides: dict[str, Scalar] | None = None
                     ) -> list[Scalar]:
         """Each engine's thrust [lbf]; ``overrides`` replaces property values."""
-        props = {**self.properties(inp), **(overrides or {})}
-        written = self.inputs(inp, props) if self.inputs is not None else [{} for _ in
-                                                                            self.engines]
-        return [e.thrust_lbf(props, w["throttle"] if "throttle" in w else inp.controls[THROTTLE])
-                for e, w in zip(self.engines, written, strict=True)]
+        props = {**self.air(inp), **(overrides or {})}
+        return [e.thrust_lbf(props, t) for e, t in zip(
+            self.engines, self._throttles(inp, props), strict=True)]
+
+    def properties(self, inp: AeroInput, overrides: dict[str, Scalar] | None = None
+                   ) -> dict[str, Scalar]:
+        """The engine properties the aerodynamics and the chain may read
+        (:data:`ENGINE_PROPERTIES`, JSBSim names and units; module docstring)."""
+        props = {**self.air(inp), **(overrides or {})}
+        out: dict[str, Scalar] = {}
+        for i, (e, t) in enumerate(zip(self.engines, self._throttles(inp, props), strict=True)):
+            n1, n2 = e.spools(t)
+            values = dict(zip(ENGINE_PROPERTIES, (n1, n2, e.thrust_lbf(props, t), 0.0),
+                              strict=True))
+            for base in engine_property_names(i):
+                out.update({f"{base}/{k}": v for k, v in values.items()})
+        return out
 
     def thrust(self, inp: AeroInput, overrides: dict[str, Scalar] | None = None
                ) -> tuple[Any, Any]:
