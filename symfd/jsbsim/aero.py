@@ -35,7 +35,7 @@ from typing import Any
 
 from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput, AeroOutput
-from symfd.atmosphere import GAMMA, R_AIR
+from symfd.atmosphere import GAMMA
 from symfd.backend import Scalar
 from symfd.jsbsim.fcs import FlightControl, Trace
 from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
@@ -73,9 +73,8 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
     inertial space (no wind, non-rotating Earth); ``aero/alphadot-rad_sec`` and
     ``aero/betadot-rad_sec`` are 0 (steady flight); ``aero/h_b-cg-ft`` and
     ``aero/h_b-mac-ft`` are the altitude over the span (flat terrain at 0, the
-    reference point's height above the c.g. neglected); the ambient pressure and
-    temperature are those of the density and speed of sound (ideal gas, ``a^2 = gamma p /
-    rho``).
+    reference point's height above the c.g. neglected); the ambient pressure is that of
+    the density and speed of sound (ideal gas, ``p = rho a^2 / gamma``).
     """
     vt = inp.airspeed / FT
     qbar = inp.qbar / PSF
@@ -99,7 +98,6 @@ def air_properties(inp: AeroInput, b_ft: float, cbar_ft: float) -> dict[str, Sca
         "atmosphere/a-fps": inp.speed_of_sound / FT,
         "velocities/vt-kts": inp.airspeed / KT,
         "atmosphere/P-psf": inp.density * inp.speed_of_sound**2 / GAMMA / PSF,
-        "atmosphere/T-R": inp.speed_of_sound**2 / (GAMMA * R_AIR) * 1.8,
     }
     for axis in "uvw":  # no wind: the body velocity relative to the Earth is the air's
         props[f"velocities/{axis}-fps"] = props[f"velocities/{axis}-aero-fps"]
