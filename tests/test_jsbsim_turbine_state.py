@@ -22,7 +22,8 @@ from jsbsim_support import _sandbox, _symfd_input  # noqa: E402
 _PROPERTIES = ("n1", "n2", "thrust-lbs", "reverser-angle-rad")
 
 
-@pytest.fixture(scope="module", params=[("737", False), ("fokker100", False), ("F4N", True)])
+@pytest.fixture(scope="module", params=[("737", False), ("fokker100", False), ("F4N", True)],
+                ids=["737", "fokker100", "F4N"])
 def jet(request, tmp_path_factory):
     """(JSBSim FGFDMExec, symfd aircraft) of an aircraft with turbines: CFM56 (default
     spool limits), Tay-620, J79 (idle N1 0, idle N2 53, afterburner); the F4N with its

@@ -2,7 +2,8 @@
 (``FGPiston``, ``FGTurboProp``, ``FGPropeller``), with the propeller speed as a state.
 
 Each ``<engine>`` whose file is a ``<piston_engine>`` (or ``<turboprop_engine>``,
-:class:`TurbopropEngine`) with a ``<propeller>`` thruster is one
+:class:`TurbopropEngine`, or ``<electric_engine>``, :mod:`symfd.jsbsim.electric`) with a
+``<propeller>`` thruster is one
 :class:`PropellerEngine`. Its state is the propeller's rotational speed ``Omega`` over
 its rated speed ``Omega_r`` (the engine's ``maxrpm``, a turboprop's last power-table
 RPM, through the gear; ``propeller_speed_<i>`` [-], of order 1 like the other states,
@@ -71,6 +72,7 @@ from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
 from symfd.errors import AircraftError, UnsupportedConstructError
 from symfd.jsbsim.aero import FT, KT, LBF, PSF, SLUG
+from symfd.jsbsim.electric import ElectricEngine
 from symfd.jsbsim.functions import _grid_1d, _grid_2d, evaluate, interp1, properties_read
 from symfd.jsbsim.xmlsafe import Node
 from symfd.model import Variable
@@ -498,7 +500,7 @@ class PropellerEngine:
     pitch_state : the blade-angle state of a constant-speed propeller, or None
     """
 
-    engine: PistonEngine | TurbopropEngine
+    engine: PistonEngine | TurbopropEngine | ElectricEngine
     propeller: Propeller
     position: tuple[float, float, float]
     rotation: tuple[tuple[float, ...], ...]
@@ -624,9 +626,9 @@ def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
     if p_factor < 0:
         raise AircraftError(f"{p_node.where}: <p_factor>: expected a value >= 0, got "
                             f"{p_factor!r}")
-    engine = (TurbopropEngine if spec.tag == "turboprop_engine" else PistonEngine).from_node(
-        spec)
     prop = Propeller.from_node(propeller)
+    engine = (ElectricEngine.from_node(spec, prop) if spec.tag == "electric_engine" else (
+        TurbopropEngine if spec.tag == "turboprop_engine" else PistonEngine).from_node(spec))
     rated = engine.max_rpm / prop.gear_ratio
     state = Variable(f"propeller_speed_{index}", "-",
                      f"speed of propeller {index} over its rated {rated:.6g} rev/min (the "
