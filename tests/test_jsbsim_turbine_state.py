@@ -11,9 +11,12 @@ import re
 import numpy as np
 import pytest
 
+from symfd.aircraft import load_aircraft
 from symfd.aircraft.aero import AeroInput
+from symfd.cli import main
 from symfd.jsbsim import UnsupportedConstructError, import_jsbsim
 from symfd.jsbsim.aero import air_properties
+from symfd.jsbsim.tomlfile import aircraft_toml
 
 jsbsim = pytest.importorskip("jsbsim")
 
@@ -172,6 +175,10 @@ def test_declared_propulsion_property_feeds_the_engine_table(tmp_path):
         '<property value="1">', "<property>"))
     aircraft = import_jsbsim(tmp_path / "aircraft.xml").aircraft
     assert aircraft.propulsion.constants == {"fcs/idle-mode": 0.0}
+    imported = import_jsbsim(_jet(tmp_path, "1"))
+    (tmp_path / "jet.toml").write_text(aircraft_toml(imported.aircraft, imported.assumptions,
+                                                     imported.source))
+    assert load_aircraft(tmp_path / "jet.toml").propulsion.constants == {"fcs/idle-mode": 1.0}
 
 
 def test_chain_written_reverser_is_refused(tmp_path):
@@ -183,3 +190,25 @@ def test_chain_written_reverser_is_refused(tmp_path):
     assert "propulsion/engine[0]/reverser-angle-rad" in err.value.construct
     assert re.search(r"aircraft\.xml:\d+$", err.value.where)
     assert import_jsbsim(xml, fcs=False).aircraft.propulsion is not None
+
+
+@pytest.mark.parametrize("name", ["fokker100", "F4N"])
+def test_toml_round_trip_keeps_engine_properties(tmp_path, name, capsys):
+    """`symfd import-jsbsim NAME --out FILE.toml` keeps the spool limits and the engine
+    properties the aerodynamics and the chain read: forces, moments, thrust and every
+    engine property equal the direct import's to the last bit."""
+    out = tmp_path / f"{name}.toml"
+    assert main(["import-jsbsim", f"jsbsim:{name}", "--out", str(out)]) == 0
+    capsys.readouterr()
+    direct, written = load_aircraft(f"jsbsim:{name}"), load_aircraft(out)
+    assert [e.n1 for e in written.propulsion.engines] == [
+        e.n1 for e in direct.propulsion.engines]
+    inp = AeroInput(airspeed=150.0, alpha=0.07, beta=0.03, p=0.1, q=0.05, r=-0.04, mach=0.45,
+                    density=0.9, speed_of_sound=330.0, qbar=10125.0, altitude=1500.0,
+                    controls={c: 0.5 for c in direct.control_names}, cg=(0.1, 0.0, 0.05))
+    a, b = (ac.evaluate(ac.complete_input(inp)) for ac in (direct, written))
+    for key in ("force", "moment", "thrust", "thrust_moment"):
+        np.testing.assert_array_equal(np.ravel(getattr(a, key)), np.ravel(getattr(b, key)))
+    props = [ac.propulsion.properties(ac.complete_input(inp)) for ac in (direct, written)]
+    assert props[0].keys() == props[1].keys()
+    assert all(float(props[0][k]) == float(props[1][k]) for k in props[0])

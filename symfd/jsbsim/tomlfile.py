@@ -157,10 +157,12 @@ def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) 
                                      "reference_airspeed": _q(ref["airspeed"], "m/s")}))
     if isinstance(aircraft.propulsion, TurbinePropulsion):
         parts.append(_table("propulsion", {"kind": "jsbsim_turbines",
-                                           "throttle": aircraft.propulsion.throttle}))
+                                           "throttle": aircraft.propulsion.throttle,
+                                           "constants": aircraft.propulsion.constants}))
         for e in aircraft.propulsion.engines:
             parts.append(_table("propulsion.engines", {
                 "name": e.name, "mil_thrust_lbf": e.mil_thrust, "bleed": e.bleed,
+                "n1": list(e.n1), "n2": list(e.n2),
                 "position": [_q(x, "m") for x in e.position],
                 "direction": [float(d) for d in e.direction],
                 "idle": tree_data(e.idle), "military": tree_data(e.military),
@@ -205,8 +207,7 @@ def _lengths(values: Any, field: str, fail: Fail) -> tuple[float, float, float]:
 def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Sequence[str],
                      source: str, propulsion: Any = None) -> JSBSimAero:
     """The ``[aero] kind = "jsbsim"`` table of an aircraft file (see :func:`aircraft_toml`);
-    the functions read the engine properties of ``propulsion`` if it is a
-    :class:`~symfd.jsbsim.piston.PistonPropulsion`."""
+    the functions read the engine properties of ``propulsion`` (pistons or turbines)."""
     from symfd.jsbsim.aero import FT
 
     keys = ("kind", "force_axes", "moment_axes", "cg", "constants", "control_properties",
@@ -248,7 +249,8 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
         tuple(str(a) for a in t.get("assumptions", ())), None if "fcs" not in t else FlightControl(
             data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"])),
-        engines=propulsion if isinstance(propulsion, PistonPropulsion) else None)
+        engines=propulsion if isinstance(propulsion, PistonPropulsion | TurbinePropulsion)
+        else None)
     if isinstance(propulsion, PistonPropulsion | TurbinePropulsion):
         connect(model, propulsion)
     return model
@@ -270,22 +272,38 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
     """The ``[propulsion] kind = "jsbsim_turbines"`` table of an aircraft file."""
     from symfd.jsbsim.aero import FT
 
-    _keys(t, "propulsion", fail, ("kind", "throttle", "engines"))
+    _keys(t, "propulsion", fail, ("kind", "throttle", "engines"), ("constants",))
     engines = []
     for i, e in enumerate(t["engines"]):
         field = f"propulsion.engines[{i}]"
         _keys(e, field, fail, ("name", "mil_thrust_lbf", "bleed", "position", "direction",
-                               "idle", "military"), ("augmentation",))
+                               "idle", "military"), ("augmentation", "n1", "n2"))
         direction = tuple(float(d) for d in e["direction"])
+        spools = {k: _spool_range(e.get(k, default), f"{field}.{k}", fail)
+                  for k, default in (("n1", [30.0, 100.0]), ("n2", [60.0, 100.0]))}
         engines.append(Turbine(str(e["name"]), float(e["mil_thrust_lbf"]), float(e["bleed"]),
                                data_tree(e["idle"], f"{field}.idle", fail, source),
                                data_tree(e["military"], f"{field}.military", fail, source),
                                _lengths(e["position"], f"{field}.position", fail), direction,
                                _augmentation(e.get("augmentation"), f"{field}.augmentation",
-                                             fail, source)))
+                                             fail, source), spools["n1"], spools["n2"]))
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
-    return TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
+    propulsion = TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
+    constants = t.get("constants", {})
+    if not isinstance(constants, Mapping) or not all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in constants.values()):
+        fail("propulsion.constants", f"expected a table of numbers, got {constants!r:.80}")
+    propulsion.constants = {str(k): float(v) for k, v in constants.items()}
+    return propulsion
+
+
+def _spool_range(value: Any, field: str, fail: Fail) -> tuple[float, float]:
+    """An engine's ``[idle, max]`` spool speeds [%]."""
+    if not (isinstance(value, list) and len(value) == 2 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
+        fail(field, f"expected [idle, max] percentages, got {value!r:.80}")
+    return float(value[0]), float(value[1])
 
 
 def read_jsbsim_pistons(t: Mapping[str, Any], fail: Fail, source: str) -> PistonPropulsion:
