@@ -95,6 +95,7 @@ from symfd.jsbsim.propulsion import (
     Augmentation,
     Turbine,
     TurbinePropulsion,
+    reads_engine_properties,
     reverser_writers,
     thruster_direction,
 )
@@ -760,11 +761,14 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
     if wiring is not None:
         assumptions.append(wiring)
 
+    reads_engines = reads_engine_properties((*forces, *moments), definitions.values(), chain)
+
     def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
         model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
                            constants, control_props, setting_props, geometry.b / FT,
                            geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
-                           tuple(assumptions), chain, engines=propulsion)
+                           tuple(assumptions), chain, engines=propulsion if isinstance(
+                               propulsion, PistonPropulsion) or reads_engines else None)
         connect(model, propulsion)
         return model
 

@@ -39,14 +39,15 @@ from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput
 from symfd.backend import Scalar
 from symfd.jsbsim.aero import FT, LBF, air_properties
-from symfd.jsbsim.functions import UnsupportedConstructError, evaluate
+from symfd.jsbsim.functions import UnsupportedConstructError, evaluate, properties_read
 from symfd.jsbsim.xmlsafe import Node
 
 if TYPE_CHECKING:
     from symfd.jsbsim.engine_inputs import EngineInputs
+    from symfd.jsbsim.fcs import FlightControl
 
 __all__ = ["ENGINE_PROPERTIES", "THROTTLE", "Augmentation", "Turbine", "TurbinePropulsion",
-           "engine_property_names", "reverser_writers"]
+           "engine_property_names", "reads_engine_properties", "reverser_writers"]
 
 THROTTLE = "throttle"
 """Name of the common throttle control [-], 0 idle to 1 military."""
@@ -59,6 +60,19 @@ def engine_property_names(index: int) -> tuple[str, ...]:
     """The property prefixes of engine ``index`` (engine 0 also without the index)."""
     base = f"propulsion/engine[{index}]"
     return (base, "propulsion/engine") if index == 0 else (base,)
+
+
+def reads_engine_properties(axes: Iterable[Any], definitions: Iterable[Node],
+                            chain: FlightControl | None) -> bool:
+    """Whether the aerodynamic axes (:class:`~symfd.jsbsim.aero.AxisFunctions`), the named
+    functions or the flight-control chain name an engine property (``propulsion/engine``):
+    only then do the turbines give the aerodynamics their :data:`ENGINE_PROPERTIES` (which
+    would otherwise add a copy of the thrust to every evaluation)."""
+    nodes = [*(f for a in axes for f in (*a.functions, *a.at_cg)), *definitions]
+    names = {p for n in nodes for p, _ in properties_read(n)}
+    if chain is not None:
+        names |= chain.properties_read()
+    return any(n.startswith("propulsion/engine") for n in names)
 
 
 def reverser_writers(writers: Iterable[str]) -> list[str]:

@@ -29,7 +29,12 @@ from symfd.jsbsim.aero import AxisFunctions, JSBSimAero
 from symfd.jsbsim.engine_inputs import connect
 from symfd.jsbsim.fcs import FlightControl
 from symfd.jsbsim.piston import PistonPropulsion, build_piston_propulsion
-from symfd.jsbsim.propulsion import Augmentation, Turbine, TurbinePropulsion
+from symfd.jsbsim.propulsion import (
+    Augmentation,
+    Turbine,
+    TurbinePropulsion,
+    reads_engine_properties,
+)
 from symfd.jsbsim.xmlsafe import Node
 
 __all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_pistons", "read_jsbsim_turbines",
@@ -240,17 +245,19 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
     if bad:
         fail("aero.setting_properties", f"expected declared settings among {list(names)}, "
                                         f"got {bad}")
+    definitions = {k: data_tree(v, f"aero.definitions.{k}", fail, source)
+                   for k, v in t["definitions"].items()}
+    chain = None if "fcs" not in t else FlightControl(
+        data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"]))
+    turbines = isinstance(propulsion, TurbinePropulsion) and reads_engine_properties(
+        (*forces, *moments), definitions.values(), chain)
     model = JSBSimAero(
-        tuple(forces), tuple(moments), t["force_axes"], t["moment_axes"],
-        {k: data_tree(v, f"aero.definitions.{k}", fail, source)
-         for k, v in t["definitions"].items()},
+        tuple(forces), tuple(moments), t["force_axes"], t["moment_axes"], definitions,
         {k: float(v) for k, v in t["constants"].items()}, controls,
         {k: str(v) for k, v in t["setting_properties"].items()}, geometry.b / FT,
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
-        tuple(str(a) for a in t.get("assumptions", ())), None if "fcs" not in t else FlightControl(
-            data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"])),
-        engines=propulsion if isinstance(propulsion, PistonPropulsion | TurbinePropulsion)
-        else None)
+        tuple(str(a) for a in t.get("assumptions", ())), chain,
+        engines=propulsion if isinstance(propulsion, PistonPropulsion) or turbines else None)
     if isinstance(propulsion, PistonPropulsion | TurbinePropulsion):
         connect(model, propulsion)
     return model
