@@ -65,6 +65,7 @@ from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
 from symfd.jsbsim.electric import ELECTRIC_ASSUMPTION, ElectricEngine
 from symfd.jsbsim.engine_inputs import (
+    CHAIN_GOVERNOR_ASSUMPTION,
     connect,
     engine_wiring,
     held_mixture_commands,
@@ -655,6 +656,20 @@ def _engine_controls(propulsion: Any) -> list[Control]:
     return out
 
 
+def _record_wiring(wiring: tuple[dict[str, str], ...], propulsion: Any,
+                   assumptions: list[str]) -> None:
+    """Record the engine inputs the chain writes; a governor setting written for every
+    constant-speed propeller replaces the governor control's assumption."""
+    text = wiring_assumption(wiring)
+    if text is None:
+        return
+    assumptions.append(text)
+    governed = [w for e, w in zip(propulsion.engines, wiring, strict=True)
+                if getattr(e, "pitch_state", None) is not None]
+    if governed and all("advance" in w for w in governed):
+        assumptions[assumptions.index(GOVERNOR_ASSUMPTION)] = CHAIN_GOVERNOR_ASSUMPTION
+
+
 def _engine_reads(propulsion: Any, inp: AeroInput, record: Trace) -> None:
     """Evaluate the chain-written engine inputs at ``inp``, recording what they read."""
     if propulsion is not None and propulsion.inputs is not None:
@@ -756,10 +771,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
         if chain is not None:
             _refuse_reversers(chain)
         propulsion.constants = _propulsion_constants(root.find("propulsion"), chain)
-    wiring = (wiring_assumption(engine_wiring(chain, len(propulsion.engines)))
-              if chain is not None and propulsion is not None else None)
-    if wiring is not None:
-        assumptions.append(wiring)
+    if chain is not None and propulsion is not None:
+        _record_wiring(engine_wiring(chain, len(propulsion.engines)), propulsion, assumptions)
 
     reads_engines = reads_engine_properties((*forces, *moments), definitions.values(), chain)
 
