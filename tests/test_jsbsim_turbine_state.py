@@ -25,13 +25,22 @@ from jsbsim_support import _sandbox, _symfd_input  # noqa: E402
 _PROPERTIES = ("n1", "n2", "thrust-lbs", "reverser-angle-rad")
 
 
+_FROZEN = ("rate/rotational", "rate/translational", "position/rotational",
+           "position/translational")
+"""JSBSim's integrators (``simulation/integrator/...``), set to none (0) so that time
+steps leave the aircraft's state at its initial condition."""
+
+
 @pytest.fixture(scope="module", params=[("737", False), ("fokker100", False), ("F4N", True)],
                 ids=["737", "fokker100", "F4N"])
 def jet(request, tmp_path_factory):
     """(JSBSim FGFDMExec, symfd aircraft) of an aircraft with turbines: CFM56 (default
     spool limits), Tay-620, J79 (idle N1 0, idle N2 53, afterburner); the F4N with its
     flight-control chain (its boundary-layer control reads N2)."""
-    name, fcs = request.param
+    return _jet_pair(*request.param, tmp_path_factory)
+
+
+def _jet_pair(name: str, fcs: bool, tmp_path_factory):
     tmp = tmp_path_factory.mktemp(f"turbine_{name}")
     xml = _sandbox(name, tmp)
     # the fokker100's ground pushback system reads /sim/... properties JSBSim cannot
@@ -40,13 +49,16 @@ def jet(request, tmp_path_factory):
     fdm = jsbsim.FGFDMExec(str(tmp), None)
     fdm.set_debug_level(0)
     assert fdm.load_model(name)
+    for k in _FROZEN:
+        fdm[f"simulation/integrator/{k}"] = 0
     return fdm, import_jsbsim(xml, fcs=fcs).aircraft
 
 
-def _steady_engines(fdm, n: int, throttle: float, h_ft: float, mach: float) -> None:
+def _steady_engines(fdm, n: int, throttle: float, h_ft: float, mach: float,
+                    steps: int = 1) -> None:
     """JSBSim at ``throttle`` with the engines at their steady state: the first time step
     after the initial condition (its trim phase) sets N1 and N2 to the targets of
-    ``FGTurbine::Run``, which then holds them there."""
+    ``FGTurbine::Run``, which then holds them there (the aircraft's state held)."""
     fdm["ic/h-sl-ft"] = h_ft
     fdm["ic/mach"] = mach
     fdm["ic/alpha-deg"] = 3.0
@@ -55,7 +67,8 @@ def _steady_engines(fdm, n: int, throttle: float, h_ft: float, mach: float) -> N
         fdm[f"fcs/throttle-cmd-norm[{i}]"] = throttle
     fdm["propulsion/set-running"] = -1
     fdm.run_ic()
-    assert fdm.run()
+    for _ in range(steps):
+        assert fdm.run()
 
 
 @pytest.mark.parametrize("throttle, h_ft, mach", [(0.35, 5000.0, 0.3), (0.9, 30000.0, 0.75)])
@@ -89,6 +102,34 @@ def test_air_pressure_temperature_and_body_velocity_equal_jsbsim(jet):
     assert abs(fdm.get_property_value("velocities/v-fps")) > 10.0
     np.testing.assert_allclose([float(props[p]) for p in names],
                                [fdm.get_property_value(p) for p in names], rtol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def f4n(tmp_path_factory):
+    return _jet_pair("F4N", True, tmp_path_factory)
+
+
+@pytest.mark.parametrize("throttle, active", [(0.35, 0.0), (0.9, 1.0)])
+def test_boundary_layer_control_reads_n2_as_jsbsim(f4n, throttle, active):
+    """The F4N's boundary-layer control (a system of its chain) blows the flaps when N2 >
+    75 %: with flaps down (JSBSim stepped until they are), below and above that N2 the
+    aerodynamic force and moment about the c.g. equal JSBSim's, 1e-9."""
+    fdm, aircraft = f4n
+    fdm["fcs/flap-cmd-norm"] = 1.0
+    _steady_engines(fdm, 2, throttle, 2000.0, 0.3, steps=2000)
+    g = fdm.get_property_value
+    assert g("fcs/flap-pos-norm") == 1.0
+    assert g("systems/BLC/active") == active
+    inp, fixed = _symfd_input(fdm, aircraft)
+    assert inp.controls["flap_cmd_norm"] == 1.0
+    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
+    force = np.add(f_rp, f_cg)
+    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / 0.3048, f_rp)
+    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
+    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
+    np.testing.assert_allclose(force, ref_force, rtol=1e-9, atol=1e-9 * abs(ref_force).max())
+    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
+                               atol=1e-9 * abs(ref_moment).max())
 
 
 _ENGINE = """<?xml version="1.0"?>
