@@ -16,43 +16,61 @@ from scipy.optimize import brentq
 from symfd.errors import AircraftError
 from symfd.jsbsim import import_jsbsim
 from symfd.jsbsim.aero import FT, LBF
-from symfd.jsbsim.electric import ElectricEngine
+from symfd.jsbsim.electric import BrushlessMotor, ElectricEngine
 
 jsbsim = pytest.importorskip("jsbsim")
 
 from jsbsim_support import _sandbox, _symfd_input  # noqa: E402
 
-_ENGINES = {"c172x": ("eng_io320", "70000"), "c172r": ("engIO360C", "90")}
-"""Aircraft -> (its piston engine file, the electric power replacing it: W, or hp)."""
-
-
-@pytest.fixture(scope="module", params=sorted(_ENGINES))
-def electric_pair(request, tmp_path_factory):
-    """(JSBSim FGFDMExec, symfd aircraft, fcs=False) of an aircraft whose engine is an
-    ``<electric_engine>`` of the aircraft's own ``Engines`` folder (70 kW; 90 hp)."""
-    name = request.param
-    tmp = tmp_path_factory.mktemp(f"electric_{name}")
-    xml = _sandbox(name, tmp)
-    piston, power = _ENGINES[name]
-    unit = "WATTS" if name == "c172x" else "HP"
-    engines = xml.parent / "Engines"
-    engines.mkdir(exist_ok=True)
-    (engines / "motor.xml").write_text(
-        f'<?xml version="1.0"?>\n<electric_engine name="motor">\n'
-        f' <power unit="{unit}"> {power} </power>\n</electric_engine>\n')
-    text = xml.read_text()
-    assert text.count(f'<engine file="{piston}">') == 1
-    xml.write_text(text.replace(f'<engine file="{piston}">', '<engine file="motor">'))
-    fdm = jsbsim.FGFDMExec(str(tmp), None)
-    fdm.set_debug_level(0)
-    assert fdm.load_model(name)
-    return fdm, import_jsbsim(xml, fcs=False).aircraft
+_ENGINES = {"c172x": ("eng_io320", "prop_75in2f", '<power unit="WATTS"> 70000 </power>'),
+            "c172r": ("engIO360C", "prop_Clark_Y7570", '<power unit="HP"> 90 </power>')}
+"""Aircraft -> (its piston engine and propeller files, the electric power replacing it)."""
 
 
 _FROZEN = ("rate/rotational", "rate/translational", "position/rotational",
            "position/translational")
 """JSBSim's integrators (``simulation/integrator/...``), set to none (0): the aircraft's
 state stays at its initial condition while the propeller's own speed integrates."""
+
+
+def _with_engine(name: str, tmp_path_factory, engine: str, propeller: str | None = None):
+    """(JSBSim FGFDMExec, symfd aircraft, fcs=False) of a stripped copy of aircraft
+    ``name`` whose engine file is ``engine`` (and propeller file ``propeller``); an
+    engine ``motor`` is an ``<electric_engine>`` of the copy's ``Engines`` folder with
+    the aircraft's power of :data:`_ENGINES`."""
+    tmp = tmp_path_factory.mktemp(f"electric_{name}")
+    xml = _sandbox(name, tmp)
+    piston, prop, power = _ENGINES[name]
+    if engine == "motor":
+        (xml.parent / "Engines").mkdir(exist_ok=True)
+        (xml.parent / "Engines" / "motor.xml").write_text(
+            f'<?xml version="1.0"?>\n<electric_engine name="motor">\n {power}\n'
+            "</electric_engine>\n")
+    text = xml.read_text()
+    assert text.count(f'<engine file="{piston}">') == 1
+    text = text.replace(f'<engine file="{piston}">', f'<engine file="{engine}">')
+    xml.write_text(text if propeller is None else text.replace(
+        f'<thruster file="{prop}">', f'<thruster file="{propeller}">'))
+    fdm = jsbsim.FGFDMExec(str(tmp), None)
+    fdm.set_debug_level(0)
+    assert fdm.load_model(name)
+    for k in _FROZEN:
+        fdm[f"simulation/integrator/{k}"] = 0
+    return fdm, import_jsbsim(xml, fcs=False).aircraft
+
+
+@pytest.fixture(scope="module", params=sorted(_ENGINES))
+def electric_pair(request, tmp_path_factory):
+    """An aircraft whose engine is an ``<electric_engine>`` of the aircraft's own
+    ``Engines`` folder (the c172x 70 kW, the c172r 90 hp)."""
+    return _with_engine(request.param, tmp_path_factory, "motor")
+
+
+@pytest.fixture(scope="module", params=sorted(_ENGINES))
+def brushless_pair(request, tmp_path_factory):
+    """An aircraft whose engine is the package's DJI E305 brushless motor driving the
+    DJI 9450 propeller (the F450's)."""
+    return _with_engine(request.param, tmp_path_factory, "DJI_E305", "DJI_9450")
 
 
 @pytest.mark.parametrize("h_ft, speed_fps, alpha_deg, throttle", [
@@ -65,9 +83,21 @@ def test_electric_engine_equals_jsbsim_steady_state(electric_pair, h_ft, speed_f
     steady propeller speed (dOmega/dt = 0) equals JSBSim's RPM, and there the engine
     power (``FGElectric``: rated power x throttle), thrust, torque and the propulsive
     force and moment equal JSBSim's, 1e-9."""
-    fdm, aircraft = electric_pair
-    for k in _FROZEN:
-        fdm[f"simulation/integrator/{k}"] = 0
+    _check_steady_state(*electric_pair, h_ft, speed_fps, alpha_deg, throttle)
+
+
+@pytest.mark.parametrize("h_ft, speed_fps, alpha_deg, throttle", [
+    (1000.0, 30.0, 2.0, 0.5), (5000.0, 50.0, 4.0, 0.9)])
+def test_brushless_motor_equals_jsbsim_steady_state(brushless_pair, h_ft, speed_fps,
+                                                    alpha_deg, throttle):
+    """As :func:`test_electric_engine_equals_jsbsim_steady_state` for a brushless DC motor
+    (``FGBrushLessDCMotor``: the current, the torque above the no-load current, the power
+    at the propeller's speed): steady RPM, power, thrust, torque, force and moment equal
+    JSBSim's, 1e-9."""
+    _check_steady_state(*brushless_pair, h_ft, speed_fps, alpha_deg, throttle)
+
+
+def _check_steady_state(fdm, aircraft, h_ft, speed_fps, alpha_deg, throttle) -> None:
     fdm["ic/h-sl-ft"] = h_ft
     fdm["ic/vt-fps"] = speed_fps
     fdm["ic/alpha-deg"] = alpha_deg
@@ -87,7 +117,9 @@ def test_electric_engine_equals_jsbsim_steady_state(electric_pair, h_ft, speed_f
     inp = type(inp)(**{**inp.__dict__, **inertial})
     propulsion = aircraft.propulsion
     engine = propulsion.engines[0]
-    assert isinstance(engine.engine, ElectricEngine)
+    assert isinstance(engine.engine, ElectricEngine | BrushlessMotor)
+    # JSBSim's power-hp: FGElectric's P / 550, FGBrushLessDCMotor's P 1.3558 / 745.7
+    hp = 550.0 if isinstance(engine.engine, ElectricEngine) else 745.7 / 1.3558
 
     def with_speed(state):
         return type(inp)(**{**inp.__dict__, "states": {engine.state.name: state}})
@@ -99,7 +131,9 @@ def test_electric_engine_equals_jsbsim_steady_state(electric_pair, h_ft, speed_f
     omega = state * engine.rated_speed
     assert omega * 60 / (2 * math.pi) == pytest.approx(rpms[1], rel=1e-9)
     values = propulsion.engine_values(with_speed(state))[0]
-    assert values["power"] / 550 == pytest.approx(g("propulsion/engine[0]/power-hp"), rel=1e-9)
+    assert values["power"] / hp == pytest.approx(g("propulsion/engine[0]/power-hp"), rel=1e-9)
+    assert values["power"] == pytest.approx(g("propulsion/engine[0]/propeller-power-ftlbps"),
+                                            rel=1e-9)
     assert values["thrust"] == pytest.approx(g("propulsion/engine[0]/thrust-lbs"), rel=1e-9)
     torque = g("propulsion/engine[0]/propeller-torque-ftlb")
     assert values["power"] / omega == pytest.approx(abs(torque), rel=1e-9)
@@ -111,14 +145,14 @@ def test_electric_engine_equals_jsbsim_steady_state(electric_pair, h_ft, speed_f
                                atol=1e-9 * abs(ref_m).max())
 
 
-def _with_motor(tmp_path, pair, power: str) -> Path:
-    """A copy of the aircraft of ``pair`` whose motor file holds ``power``."""
+def _with_motor(tmp_path, pair, power: str, tag: str = "electric_engine") -> Path:
+    """A copy of the aircraft of ``pair`` whose motor file is a ``<tag>`` holding
+    ``power``."""
     source = Path(pair[1].source)
     copy = tmp_path / "copy"
     shutil.copytree(source.parent, copy)
     (copy / "Engines" / "motor.xml").write_text(
-        f'<?xml version="1.0"?>\n<electric_engine name="motor">\n {power}\n'
-        "</electric_engine>\n")
+        f'<?xml version="1.0"?>\n<{tag} name="motor">\n {power}\n</{tag}>\n')
     return copy / source.name
 
 
@@ -140,3 +174,21 @@ def test_unread_electric_element_is_recorded(electric_pair, tmp_path):
     assert imported.aircraft.propulsion is None
     assert any(re.search(r"propulsion not imported: .*<electric_engine> <maxrpm> \(.*motor"
                          r"\.xml:\d+\)", a) for a in imported.assumptions)
+
+
+_BLDC = ("<velocityconstant>960</velocityconstant><coilresistance>0.117</coilresistance>"
+         "<noloadcurrent>0.45</noloadcurrent><maxvolts>14.63</maxvolts>")
+
+
+@pytest.mark.parametrize("body, message", [
+    (_BLDC.replace("<coilresistance>0.117</coilresistance>", ""),
+     r"<brushless_dc_motor>: expected <coilresistance> \(mandatory\), got none"),
+    (_BLDC.replace("<maxvolts>", '<maxvolts unit="KV">'),
+     r"<maxvolts unit='KV'>: expected 'VOLTS'"),
+    (_BLDC.replace("960", "0"), r"<velocityconstant>: expected a value > 0, got 0.0")])
+def test_bad_brushless_motor_is_one_line(electric_pair, tmp_path, body, message):
+    """A missing mandatory motor constant (as JSBSim refuses it), a foreign unit or a
+    constant <= 0 is refused, naming the file and line."""
+    with pytest.raises(AircraftError, match=r"motor\.xml:\d+: .*" + message):
+        import_jsbsim(_with_motor(tmp_path, electric_pair, body, "brushless_dc_motor"),
+                      fcs=False)

@@ -63,7 +63,12 @@ from symfd.aircraft import Aircraft, Control, Geometry, Setting
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
-from symfd.jsbsim.electric import ELECTRIC_ASSUMPTION, ElectricEngine
+from symfd.jsbsim.electric import (
+    ELECTRIC_ASSUMPTION,
+    ELECTRIC_ENGINES,
+    BrushlessMotor,
+    ElectricEngine,
+)
 from symfd.jsbsim.engine_inputs import (
     CHAIN_GOVERNOR_ASSUMPTION,
     connect,
@@ -487,7 +492,7 @@ def _pistons(root: Node, engines: list[Node], folders: list[Path], rp: np.ndarra
         spec = parse_xml(resolve_include(engine.attrib.get("file", ""), folders, ".xml",
                                          engine.where))
         thruster = engine.find("thruster")
-        if spec.tag not in ("piston_engine", "turboprop_engine", "electric_engine") or (
+        if spec.tag not in ("piston_engine", "turboprop_engine", *ELECTRIC_ENGINES) or (
                 thruster is None):
             return None
         prop = parse_xml(resolve_include(thruster.attrib.get("file", ""), folders, ".xml",
@@ -517,7 +522,7 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
                                                     mixture=mixture))
         if any(isinstance(e.engine, TurbopropEngine) for e in pistons.engines):
             assumptions.append(TURBOPROP_ASSUMPTION)
-        if any(isinstance(e.engine, ElectricEngine) for e in pistons.engines):
+        if any(isinstance(e.engine, ElectricEngine | BrushlessMotor) for e in pistons.engines):
             assumptions.append(ELECTRIC_ASSUMPTION)
         if pistons.governed:
             assumptions.append(GOVERNOR_ASSUMPTION)

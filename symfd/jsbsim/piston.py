@@ -2,7 +2,7 @@
 (``FGPiston``, ``FGTurboProp``, ``FGPropeller``), with the propeller speed as a state.
 
 Each ``<engine>`` whose file is a ``<piston_engine>`` (or ``<turboprop_engine>``,
-:class:`TurbopropEngine`, or ``<electric_engine>``, :mod:`symfd.jsbsim.electric`) with a
+:class:`TurbopropEngine`, or an electric engine, :mod:`symfd.jsbsim.electric`) with a
 ``<propeller>`` thruster is one
 :class:`PropellerEngine`. Its state is the propeller's rotational speed ``Omega`` over
 its rated speed ``Omega_r`` (the engine's ``maxrpm``, a turboprop's last power-table
@@ -72,7 +72,7 @@ from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
 from symfd.errors import AircraftError, UnsupportedConstructError
 from symfd.jsbsim.aero import FT, KT, LBF, PSF, SLUG
-from symfd.jsbsim.electric import ElectricEngine
+from symfd.jsbsim.electric import ELECTRIC_ENGINES, BrushlessMotor, ElectricEngine, electric_engine
 from symfd.jsbsim.functions import _grid_1d, _grid_2d, evaluate, interp1, properties_read
 from symfd.jsbsim.xmlsafe import Node
 from symfd.model import Variable
@@ -500,7 +500,7 @@ class PropellerEngine:
     pitch_state : the blade-angle state of a constant-speed propeller, or None
     """
 
-    engine: PistonEngine | TurbopropEngine | ElectricEngine
+    engine: PistonEngine | TurbopropEngine | ElectricEngine | BrushlessMotor
     propeller: Propeller
     position: tuple[float, float, float]
     rotation: tuple[tuple[float, ...], ...]
@@ -627,7 +627,7 @@ def propeller_engine(index: int, spec: Node, propeller: Node, thruster: Node,
         raise AircraftError(f"{p_node.where}: <p_factor>: expected a value >= 0, got "
                             f"{p_factor!r}")
     prop = Propeller.from_node(propeller)
-    engine = (ElectricEngine.from_node(spec, prop) if spec.tag == "electric_engine" else (
+    engine = (electric_engine(spec, prop) if spec.tag in ELECTRIC_ENGINES else (
         TurbopropEngine if spec.tag == "turboprop_engine" else PistonEngine).from_node(spec))
     rated = engine.max_rpm / prop.gear_ratio
     state = Variable(f"propeller_speed_{index}", "-",
