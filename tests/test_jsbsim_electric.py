@@ -13,10 +13,13 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from symfd.aircraft import load_aircraft
+from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim import import_jsbsim
 from symfd.jsbsim.aero import FT, LBF
 from symfd.jsbsim.electric import BrushlessMotor, ElectricEngine
+from symfd.jsbsim.tomlfile import aircraft_toml
 
 jsbsim = pytest.importorskip("jsbsim")
 
@@ -192,3 +195,28 @@ def test_bad_brushless_motor_is_one_line(electric_pair, tmp_path, body, message)
     with pytest.raises(AircraftError, match=r"motor\.xml:\d+: .*" + message):
         import_jsbsim(_with_motor(tmp_path, electric_pair, body, "brushless_dc_motor"),
                       fcs=False)
+
+
+@pytest.mark.parametrize("kind", ["electric_pair", "brushless_pair"])
+def test_toml_round_trip_of_electric_engines_is_exact(request, kind, tmp_path):
+    """The aircraft file written from an import with electric engines (FGElectric; the
+    brushless motor) loads into the same model: thrust, moments and the propeller-speed
+    derivative equal the direct import's to the last bit."""
+    _, aircraft = request.getfixturevalue(kind)
+    imported = import_jsbsim(aircraft.source, fcs=False)
+    out = tmp_path / "electric.toml"
+    out.write_text(aircraft_toml(imported.aircraft, imported.assumptions, imported.source))
+    written = load_aircraft(out)
+    assert any("FGBrushLessDCMotor" in a for a in imported.assumptions)
+    name = aircraft.propulsion.engines[0].state.name
+    inp = aircraft.complete_input(AeroInput(
+        airspeed=30.0, alpha=0.05, beta=0.02, p=0.01, q=0.02, r=-0.01, mach=0.09,
+        density=1.1, speed_of_sound=338.0, qbar=495.0, altitude=500.0,
+        controls={c: 0.5 for c in aircraft.control_names}, cg=aircraft.aero.cg,
+        states={name: 0.7}))
+    a, b = (ac.evaluate(ac.complete_input(inp)) for ac in (imported.aircraft, written))
+    for key in ("force", "moment", "thrust", "thrust_moment"):
+        np.testing.assert_array_equal(np.ravel(getattr(a, key)), np.ravel(getattr(b, key)))
+    rates = [ac.propulsion.state_derivatives(ac.complete_input(inp))[name]
+             for ac in (imported.aircraft, written)]
+    assert float(rates[0]) == float(rates[1]) != 0.0
