@@ -197,12 +197,19 @@ def test_bad_brushless_motor_is_one_line(electric_pair, tmp_path, body, message)
                       fcs=False)
 
 
-@pytest.mark.parametrize("kind", ["electric_pair", "brushless_pair"])
-def test_toml_round_trip_of_electric_engines_is_exact(request, kind, tmp_path):
-    """The aircraft file written from an import with electric engines (FGElectric; the
-    brushless motor) loads into the same model: thrust, moments and the propeller-speed
-    derivative equal the direct import's to the last bit."""
-    _, aircraft = request.getfixturevalue(kind)
+def test_toml_round_trip_of_electric_engines_is_exact(electric_pair, tmp_path):
+    """The aircraft file written from an import with an electric engine loads into the
+    same model: thrust, moments and the propeller-speed derivative equal the direct
+    import's to the last bit."""
+    _round_trip(electric_pair[1], tmp_path)
+
+
+def test_toml_round_trip_of_brushless_motors_is_exact(brushless_pair, tmp_path):
+    """As :func:`test_toml_round_trip_of_electric_engines_is_exact`, brushless motor."""
+    _round_trip(brushless_pair[1], tmp_path)
+
+
+def _round_trip(aircraft, tmp_path) -> None:
     imported = import_jsbsim(aircraft.source, fcs=False)
     out = tmp_path / "electric.toml"
     out.write_text(aircraft_toml(imported.aircraft, imported.assumptions, imported.source))
