@@ -57,6 +57,11 @@ zero) is a neutral root: named
 ``neutral``, ``damping_ratio`` NaN (undefined; None in JSON, '-' in tables,
 left out of plots), no period, time constant or time to half, ``stable`` None.
 
+**Many points at once.** :func:`modes_of_many` classifies a sweep's linear models
+together: one stacked eigen-decomposition and spectral norms, the naming rules as array
+arithmetic over all roots (ranks by speed per point), each :class:`Mode` built once;
+:func:`classify_modes` is its one-point case, so the names and numbers are the same.
+
 Content is measured on dimensionless, unit-independent scales: velocity
 components over the reference speed V0 (w/V0 ~ alpha, v/V0 ~ beta, u/V0 ~
 dV/V), angular rates over |lambda| (q/|lambda| ~ theta), heights and
@@ -68,11 +73,12 @@ ignorable positions x, y take no part in naming. V0 defaults to |A[w, q]|
 
 from __future__ import annotations
 
-import cmath
+import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from itertools import compress
+from typing import Any, cast
 
 import numpy as np
 
@@ -92,6 +98,8 @@ GROUPS = {
 }
 LONGITUDINAL_GROUPS = ("speed", "aoa", "pitch", "height")
 LATERAL_GROUPS = ("sideslip", "roll", "yaw")
+NAMING_GROUPS = (*LONGITUDINAL_GROUPS, *LATERAL_GROUPS)
+"""The groups whose shares name the modes (the columns of the naming arithmetic)."""
 LONGITUDINAL_NAMES = (*(n for g in LONGITUDINAL_GROUPS for n in GROUPS[g]), "V_N", "V_D")
 """Variables of the longitudinal motion: those of its groups and the NED velocity in the
 plane of symmetry of level flight (V_N, V_D); the one list (linearize reads it)."""
@@ -104,6 +112,7 @@ ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 LENGTH_UNITS = {"m": 1.0, "m/s": 1.0, "ft": 0.3048, "ft/s": 0.3048}
 ZERO_TOL = 1e-7  # relative to ||A||_2; about 7 sqrt(eps), see the module docstring
 UNSEEN_TOL = math.sqrt(np.finfo(float).eps)  # |M v| / (||M|| |v|) below: round-off only
+LN2 = math.log(2)
 EIGENVECTOR_TOL = 1e-12  # |A v - lam v| / |v| below this times ||A||: no SVD refinement
 MOTION_VARIABLES = (
     Variable("V", "m/s", "airspeed perturbation"),
@@ -185,8 +194,9 @@ class Mode:
     time_constant : 1/|lambda| [s] (real modes, else None)
     time_to_half, time_to_double : ln 2 / |Re(lambda)| [s], whichever applies
     stable : Re(lambda) < 0; None for a neutral (zero) root
-    shape : variable -> (magnitude, phase [rad]) of the eigenvector, in the
-        variable's own unit, largest dimensionless component scaled to 1; the
+    shape : variable -> (magnitude, phase [rad], in (-pi, pi], 0 for a zero component)
+        of the eigenvector, in the variable's own unit, largest dimensionless component
+        scaled to 1 (a :class:`ModeShape`, read-only); the
         variables are the states of a typed-in matrix (Euler angles as body
         rotations when ``attitude`` is given), or the motion variables
         (:data:`MOTION_VARIABLES`) for a linear model with a motion map
@@ -205,7 +215,7 @@ class Mode:
     time_to_half: float | None
     time_to_double: float | None
     stable: bool | None
-    shape: dict[str, tuple[float, float]]
+    shape: Mapping[str, tuple[float, float]]
     dominant_states: list[str]
     content: dict[str, float] = field(default_factory=dict)
     vector: np.ndarray | None = field(default=None, repr=False)
@@ -257,41 +267,83 @@ def _group(state: str) -> str | None:
     return _GROUP_OF.get(state)
 
 
-def _scales(names: Sequence[str], units: dict[str, str], lam: complex,
-            reference_speed: float, neutral: bool) -> np.ndarray:
-    """Per-variable factors that make eigenvector components dimensionless angles."""
-    mag = abs(lam)
-    out = []
+@dataclass(frozen=True)
+class _Layout:
+    """What naming needs to know of the variables, independent of the point.
+
+    Attributes
+    ----------
+    unit_factor : per variable, the factor from its unit to SI/radians
+    velocity, rate, position : per variable, whether it is a velocity, rate or position
+    drifting : per variable, whether it is an ignorable position (x, y: group 'position')
+    groups : the groups in the order of the variables ('other' for unknown variables)
+    members : (variables x groups) 0/1 membership
+    moving_groups : indices of the groups that count for a moving (not neutral) root: all
+        but the ignorable positions
+    """
+
+    unit_factor: np.ndarray
+    velocity: np.ndarray
+    rate: np.ndarray
+    position: np.ndarray
+    drifting: np.ndarray
+    groups: tuple[str, ...]
+    members: np.ndarray
+    moving_groups: np.ndarray
+
+
+@functools.lru_cache(maxsize=64)
+def _layout(names: tuple[str, ...], units: tuple[tuple[str, str], ...]) -> _Layout:
+    unit_of = dict(units)
+    factors = []
     for s in names:
-        unit = units.get(s, "")
-        if s in VELOCITY_STATES:
-            factor = 1.0 / reference_speed
-        elif s in RATE_STATES:  # rates and angles are not comparable at lambda = 0
-            factor = 1.0 if neutral else 1.0 / mag
-        elif s in POSITION_STATES:
-            factor = STANDARD_GRAVITY / reference_speed**2  # g dh / V0^2 ~ dV / V0
-        else:
-            factor = 1.0
-        if unit in ("deg", "deg/s"):
-            factor *= ANGLE_UNITS["deg"]
-        elif unit in ("ft/s", "ft"):
-            factor *= LENGTH_UNITS[unit]
-        out.append(factor)
-    return np.array(out)
+        unit = unit_of.get(s, "")
+        factors.append(ANGLE_UNITS["deg"] if unit in ("deg", "deg/s")
+                       else LENGTH_UNITS[unit] if unit in ("ft/s", "ft") else 1.0)
+    group_of = [_group(s) or "other" for s in names]
+    groups = tuple(dict.fromkeys(group_of))
+    members = np.array([[float(g == name) for name in groups] for g in group_of]).reshape(
+        len(names), len(groups))
+    velocity, rate, position = (np.array([s in kind for s in names], dtype=bool)
+                                for kind in (VELOCITY_STATES, RATE_STATES, POSITION_STATES))
+    return _Layout(np.array(factors), velocity, rate, position,
+                   np.array([g == "position" for g in group_of], dtype=bool), groups, members,
+                   np.array([i for i, g in enumerate(groups) if g != "position"], dtype=int))
 
 
-def _content(vec: np.ndarray, names: Sequence[str], scales: np.ndarray,
-             include_positions: bool) -> dict[str, float]:
-    """Share of the dimensionless eigenvector in each group (sums to 1)."""
-    scaled = np.abs(vec) * scales
-    groups: dict[str, float] = {}
-    for s, c in zip(names, scaled, strict=True):
-        g = _group(s) or "other"
-        if g == "position" and not include_positions:
-            continue
-        groups[g] = groups.get(g, 0.0) + float(c**2)
-    total = sum(groups.values())
-    return {g: v / total for g, v in groups.items()} if total > 0 else groups
+def _scales(layout: _Layout, lam: np.ndarray, reference_speed: np.ndarray,
+            neutral: np.ndarray) -> np.ndarray:
+    """Factors that make eigenvector components dimensionless angles: one row per root of
+    ``lam`` (``reference_speed``: its point's V0), one column per variable. Velocities over
+    V0, positions times g/V0^2 (g dh/V0^2 ~ dV/V0), rates over |lambda| (rates and angles
+    are not comparable at lambda = 0, so a neutral root's rates are taken as they are),
+    each in SI/radians."""
+    v0 = reference_speed[:, None]
+    fixed = np.where(layout.velocity[None, :], 1.0 / v0,
+                     np.where(layout.position[None, :], STANDARD_GRAVITY / v0**2, 1.0))
+    magnitude = np.where(neutral, 1.0, np.abs(lam))
+    per_root = np.where(layout.rate[None, :] & ~neutral[:, None], 1.0 / magnitude[:, None],
+                        1.0)
+    return per_root * (fixed * layout.unit_factor[None, :])
+
+
+def _contents(scaled: np.ndarray, layout: _Layout, neutral: np.ndarray
+              ) -> tuple[list[dict[str, float]], np.ndarray]:
+    """Share of each row's dimensionless eigenvector (``scaled``, magnitudes) in each group
+    (sums to 1), the groups in the order of the variables; positions only for neutral
+    roots (the others drift along). Also, as an array (rows x :data:`NAMING_GROUPS`,
+    0 for a group without variables), the shares among the moving groups."""
+    sums = scaled**2 @ layout.members
+    tables = []
+    for part in (sums[:, layout.moving_groups], sums):
+        total = part.sum(axis=1, keepdims=True)
+        tables.append(np.divide(part, total, out=part.copy(), where=total > 0))
+    keys = ([layout.groups[c] for c in layout.moving_groups.tolist()], list(layout.groups))
+    moving = [keys[0].index(g) if g in keys[0] else -1 for g in NAMING_GROUPS]
+    shares = np.where(np.array(moving) >= 0, tables[0][:, moving], 0.0)
+    lists = [t.tolist() for t in tables]
+    return [dict(zip(keys[still], lists[still][i], strict=True))
+            for i, still in enumerate(neutral.tolist())], shares
 
 
 def _reference_speed(a: np.ndarray, states: Sequence[str], units: dict[str, str]) -> float:
@@ -344,48 +396,133 @@ def classify_modes(A: Any, states: Sequence[str], units: dict[str, str] | None =
     a = _check(A, states)
     names, mapping, units, v0 = _variables(a, states, dict(units or {}), reference_speed,
                                            attitude, motion)
+    return _classify(a[None], mapping[None], np.array([v0]), states, names, units,
+                     zero_tol)[0]
+
+
+def modes_of_many(models: Sequence[Any], zero_tol: float = ZERO_TOL) -> list[list[Mode]]:
+    """The classified modes of many linear models at once, as :func:`modes_of` names them.
+
+    Models with the same states, units and kind of motion map (a sweep's) are
+    classified together: one stacked eigen-decomposition, spectral norms and
+    vectorised naming arithmetic for all their points; the names and numbers are
+    those of :func:`modes_of` for each model alone.
+
+    Parameters
+    ----------
+    models : :class:`symfd.linearize.LinearModel` objects (or any with ``A``,
+        ``states``, ``units``, ``motion``, ``reference_speed`` and ``x0``)
+    zero_tol : |lambda| <= zero_tol * ||A||_2 is a neutral root
+
+    Returns
+    -------
+    list of list of Mode
+        Per model, its modes in the order of :func:`modes_of`.
+    """
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    prepared = []
+    for i, lm in enumerate(models):
+        states, units, motion = list(lm.states), dict(lm.units), getattr(lm, "motion", None)
+        attitude = None if motion is not None else (lm.x0.get("phi", 0.0),
+                                                    lm.x0.get("theta", 0.0))
+        speed = None if motion is not None else lm.reference_speed
+        try:
+            a = _check(lm.A, states)
+            names, mapping, var_units, v0 = _variables(a, states, units, speed, attitude,
+                                                       motion)
+        except ModelError as err:
+            raise ModelError(f"linear model {i}: {err}") from None
+        prepared.append((a, mapping, v0))
+        key = (tuple(states), tuple(names), tuple(sorted(var_units.items())))
+        groups.setdefault(key, []).append(i)
+    out: list[list[Mode]] = [[] for _ in models]
+    for (states, names, units), members in groups.items():
+        stack, maps, speeds = (np.array([prepared[i][k] for i in members]) for k in range(3))
+        for i, modes in zip(members, _classify(stack, maps, speeds, states, list(names),
+                                               dict(units), zero_tol), strict=True):
+            out[i] = modes
+    return out
+
+
+def _classify(a: np.ndarray, mapping: np.ndarray, v0: np.ndarray, states: Sequence[str],
+              names: Sequence[str], units: dict[str, str], zero_tol: float
+              ) -> list[list[Mode]]:
+    """The named modes of a stack of state matrices ``a`` (points x n x n) with the maps
+    ``mapping`` (points x variables x n) to the variables ``names`` and their V0 ``v0``."""
     if not zero_tol >= 0:
         raise ModelError(f"zero_tol = {zero_tol!r}: expected a non-negative tolerance")
-    a_norm = float(np.linalg.norm(a, 2)) if a.size else 0.0
-    tol = zero_tol * a_norm
-    map_norm = float(np.linalg.norm(mapping, 2)) if mapping.size else 0.0
-    modes: list[Mode] = []
-    own: dict[int, str] = {}
-    unseen = _own_states(states, mapping)
-    for lam, vec, pair in _roots(a):
-        neutral = abs(lam) <= tol
-        if not neutral and _residual(a, lam, vec) > EIGENVECTOR_TOL * a_norm:
-            vec = _null_vector(a, lam, vec)
-        image = mapping @ vec
-        if np.linalg.norm(image) <= UNSEEN_TOL * map_norm * np.linalg.norm(vec):
-            image = np.zeros_like(image)  # moves only what the map does not see (positions)
-        modes.append(_mode(lam, image, pair, names, units, v0, neutral))
-        owner = None if neutral else _owner(vec, image, unseen, states, names, units, lam, v0)
-        if owner is not None:
-            own[len(modes) - 1] = owner
-    _name_modes(modes)
-    for i, state in own.items():  # an engine or actuator mode: named by its state
-        modes[i].name, modes[i].dominant_states = state, [state]
-    return modes
+    if not a.shape[1]:
+        return [[] for _ in range(a.shape[0])]
+    a_norm, map_norm = _norm2(a), _norm2(mapping)
+    lam, vecs, pair, valid = _roots(a)
+    neutral = np.abs(lam) <= zero_tol * a_norm[:, None]
+    count = np.count_nonzero(valid, axis=1)
+    vecs = _refined(a, lam, vecs, valid & ~neutral, a_norm, count)
+    images = _products(mapping, vecs, count)  # points x variables x roots
+    moves = _norms(images, 1) > UNSEEN_TOL * map_norm[:, None] * _norms(vecs, 1)
+    images = images * moves[:, None, :]  # no motion: moves only what the map does not see
+    point = np.nonzero(valid)[0]
+    lam, pair, neutral = lam[valid], pair[valid], neutral[valid]
+    images, vecs = images.transpose(0, 2, 1)[valid], vecs.transpose(0, 2, 1)[valid]
+    layout = _layout(tuple(names), tuple(sorted(units.items())))
+    scales = _scales(layout, lam, v0[point], neutral)
+    contents, shares = _contents(np.abs(images) * scales, layout, neutral)
+    wn = np.array([abs(root) for root in lam.tolist()])  # Python's |z|: numpy's differs in ulps
+    mode_names = _names(point, wn, pair, neutral, shares)
+    own = _owners(vecs, np.abs(images * scales), _own_states(states, mapping)[point],
+                  neutral)
+    for i in np.flatnonzero(own >= 0).tolist():  # an engine or actuator mode: its state
+        mode_names[i] = states[own[i]]
+    modes = _modes(lam, wn, pair, images, scales, names, layout, neutral, contents,
+                   mode_names, own >= 0)
+    bounds = np.cumsum(count).tolist()
+    return [modes[start:end] for start, end in zip([0, *bounds[:-1]], bounds, strict=True)]
 
 
-def _own_states(states: Sequence[str], mapping: np.ndarray) -> list[int]:
-    """States that move no motion variable and are not positions (engine, actuators)."""
-    if mapping.shape[1] != len(states):
-        return []
-    return [i for i, s in enumerate(states)
-            if s not in POSITION_STATES and not np.any(mapping[:, i])]
+def _norms(m: np.ndarray, axis: int) -> np.ndarray:
+    """Euclidean norms of the rows (``axis`` 1) or columns (0) of a complex matrix (what
+    ``np.linalg.norm(m, axis=axis)`` computes, without its dispatch)."""
+    return np.sqrt(np.add.reduce((m.conj() * m).real, axis=axis))
 
 
-def _owner(vec: np.ndarray, image: np.ndarray, unseen: Sequence[int], states: Sequence[str],
-           names: Sequence[str], units: dict[str, str], lam: complex, v0: float) -> str | None:
-    """The own state (see :func:`_own_states`) that dominates a mode, if one does: its
-    magnitude (per unit of its own) exceeds every scaled motion variable's."""
-    if not unseen:
-        return None
-    motion = float(np.max(np.abs(image * _scales(names, units, lam, v0, False))))
-    k = max(unseen, key=lambda i: abs(vec[i]))
-    return states[k] if abs(vec[k]) > motion else None
+def _products(m: np.ndarray, v: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``m[i] @ v[i]`` for every point ``i``, over its ``count[i]`` roots (columns; zeros
+    beyond), each a plain matrix product: a stacked or padded product rounds otherwise,
+    so that a point's figures would depend on the points beside it."""
+    out = np.zeros((m.shape[0], m.shape[1], v.shape[2]), dtype=complex)
+    for i, k in enumerate(count.tolist()):
+        out[i, :, :k] = m[i] @ np.ascontiguousarray(v[i, :, :k])
+    return out
+
+
+def _norm2(m: np.ndarray) -> np.ndarray:
+    """The spectral norms (largest singular values) of a stack of matrices, 0 for empty
+    ones."""
+    if not m.size:
+        return np.zeros(m.shape[0])
+    return np.linalg.svd(m, compute_uv=False)[:, 0]
+
+
+def _own_states(states: Sequence[str], mapping: np.ndarray) -> np.ndarray:
+    """Per point (rows), the states that move no motion variable and are not positions
+    (engine, actuators)."""
+    position = np.array([s in POSITION_STATES for s in states], dtype=bool)
+    return ~np.any(mapping, axis=1) & ~position[None, :]
+
+
+def _owners(vecs: np.ndarray, motion: np.ndarray, own: np.ndarray, neutral: np.ndarray
+            ) -> np.ndarray:
+    """Per root, the index of the own state (see :func:`_own_states`; ``own``: per root,
+    those of its point) that dominates its mode, -1 where none does: its magnitude (per
+    unit of its own) exceeds every scaled motion variable's (``motion``: the scaled
+    magnitudes, one row per root; ``vecs``: the eigenvectors, one row per root)."""
+    if not own.any():
+        return np.full(len(neutral), -1)
+    magnitude = np.where(own, np.abs(vecs), -1.0)
+    top = np.argmax(magnitude, axis=1)
+    largest = magnitude[np.arange(len(top)), top]
+    owned = ~neutral & (largest > np.max(motion, axis=1, initial=0.0))
+    return np.where(owned, top, -1)
 
 
 def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
@@ -408,24 +545,73 @@ def _variables(a: np.ndarray, states: Sequence[str], units: dict[str, str],
     return names, mapping, units, v0
 
 
-def _roots(a: np.ndarray) -> list[tuple[complex, np.ndarray, bool]]:
-    """(root, eigenvector, is a pair), fastest first; a pair as its upper root."""
+def _roots(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per point of the stack ``a``: its roots (a pair as its upper root) fastest first,
+    their eigenvectors (columns), which are pairs and which entries are roots (a point
+    with pairs has fewer roots than states; its rows end in padding)."""
     lam, vecs = np.linalg.eig(a)
-    scale = max(1.0, float(np.max(np.abs(lam)))) if lam.size else 1.0
-    out = []
-    used = np.zeros(lam.size, dtype=bool)
-    for i in np.argsort(-np.abs(lam)):
-        if used[i]:
+    # complex even where a stack has real roots only: a point's arithmetic (complex
+    # division rounds unlike real) must not depend on the points beside it
+    lam, vecs = lam.astype(complex), vecs.astype(complex)
+    size = np.abs(lam)
+    scale = np.maximum(1.0, np.max(size, axis=1))
+    complex_root = (np.abs(lam.imag) > 1e-12 * scale[:, None]).tolist()
+    distance = np.abs(lam[:, None, :] - np.conj(lam)[:, :, None])  # |lam_j - conj(lam_i)|
+    tolerance = (1e-6 * np.maximum(1.0, size)).tolist()
+    keep = np.zeros(lam.shape, dtype=int)
+    pair = np.zeros(lam.shape, dtype=bool)
+    count = np.zeros(lam.shape[0], dtype=int)
+    for p, (order, gaps, tol, cplx) in enumerate(zip(
+            np.argsort(-size, axis=1).tolist(), distance.tolist(), tolerance, complex_root,
+            strict=True)):
+        kept, paired = _pairs(order, gaps, tol, cplx)
+        count[p] = len(kept)
+        keep[p, :count[p]], pair[p, :count[p]] = kept, paired
+    points = np.arange(lam.shape[0])[:, None]
+    roots = lam[points, keep]
+    vectors = vecs[points[:, :, None], np.arange(lam.shape[1])[None, :, None], keep[:, None, :]]
+    lower = roots.imag < 0
+    return (np.where(lower, np.conj(roots), roots),
+            np.where(lower[:, None, :], np.conj(vectors), vectors), pair,
+            np.arange(lam.shape[1])[None, :] < count[:, None])
+
+
+def _pairs(order: list[int], distance: list[list[float]], tolerance: list[float],
+           complex_root: list[bool]) -> tuple[list[int], list[bool]]:
+    """The roots kept (in ``order``, fastest first) and whether each is paired: a complex
+    root with the unused root nearest to its conjugate (``distance[i][j]``: from root j to
+    the conjugate of root i; the first of equals) if nearer than ``tolerance[i]``."""
+    unused = [True] * len(order)
+    keep, pair = [], []
+    for i in order:
+        if not unused[i]:
             continue
-        used[i] = True
-        pair = False
-        if abs(lam[i].imag) > 1e-12 * scale:
-            j = _conjugate(lam, used, i)
-            if j is not None:
-                used[j] = pair = True
-        upper = lam[i].imag >= 0
-        out.append((complex(lam[i] if upper else np.conj(lam[i])),
-                    vecs[:, i] if upper else np.conj(vecs[:, i]), pair))
+        unused[i] = False
+        best, dist = -1, math.inf
+        if complex_root[i]:
+            for j, d in enumerate(distance[i]):
+                if unused[j] and d < dist:
+                    best, dist = j, d
+        paired = dist < tolerance[i]
+        if paired:
+            unused[best] = False
+        keep.append(i)
+        pair.append(paired)
+    return keep, pair
+
+
+def _refined(a: np.ndarray, lam: np.ndarray, vecs: np.ndarray, moving: np.ndarray,
+             a_norm: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """``vecs`` (per point, columns; ``count`` roots) with those of ``moving`` roots whose
+    residual exceeds :data:`EIGENVECTOR_TOL` ``||A||`` replaced by the null vector of
+    ``A - lam I``."""
+    residual = _norms(_products(a, vecs, count) - vecs * lam[:, None, :], 1) / _norms(vecs, 1)
+    bad = np.argwhere(moving & (residual > EIGENVECTOR_TOL * a_norm[:, None]))
+    if not bad.size:
+        return vecs
+    out = vecs.copy()
+    for p, i in bad.tolist():
+        out[p, :, i] = _null_vector(a[p], complex(lam[p, i]), vecs[p, :, i])
     return out
 
 
@@ -445,129 +631,172 @@ def _residual(a: np.ndarray, lam: complex, vec: np.ndarray) -> float:
     return float(np.linalg.norm(a @ vec - lam * vec) / np.linalg.norm(vec))
 
 
-def _conjugate(lam: np.ndarray, used: np.ndarray, i: int) -> int | None:
-    best, dist = None, math.inf
-    for j in range(lam.size):
-        if not used[j]:
-            d = abs(lam[j] - np.conj(lam[i]))
-            if d < dist:
-                best, dist = j, d
-    return best if dist < 1e-6 * max(1.0, abs(lam[i])) else None
+def _modes(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, images: np.ndarray,
+           scales: np.ndarray,
+           names: Sequence[str], layout: _Layout, neutral: np.ndarray,
+           contents: list[dict[str, float]], mode_names: list[str], owned: np.ndarray
+           ) -> list[Mode]:
+    """The modes of the roots ``lam`` (magnitudes ``wn``) from their eigenvectors' images
+    (rows), the
+    variables' ``scales`` (rows), their ``contents`` and names, all roots at once; an
+    ``owned`` root's dominant state is its name."""
+    dimensionless = images * scales
+    size = np.abs(dimensionless)
+    mags = np.where(layout.drifting[None, :] & ~neutral[:, None], 0.0, size)  # x, y drift
+    rows = np.arange(len(lam))
+    k = np.argmax(size, axis=1)
+    lead = size[rows, k]
+    unseen = lead == 0  # a neutral root of states outside the motion variables: a zero row
+    pivot = images[rows, k]
+    pivot[unseen] = 1.0  # a zero row stays zero
+    normalised = images / pivot[:, None] * (1.0 / scales[rows, k])[:, None]
+    lead[unseen] = 1.0
+    relative = dimensionless / lead[:, None]  # largest component 1: no underflow in the norm
+    norms = _norms(relative, 1)
+    norms[unseen] = 1.0
+    vectors = relative / norms[:, None]
+    size = np.abs(normalised)
+    # phases in (-pi, pi] whatever the sign of a zero imaginary part (-pi for -0.0); an
+    # exact zero has no phase: 0, not the pi of a zero's sign left by round-off
+    phase = np.angle(normalised)
+    phase = np.where(size > 0, np.where(phase == -math.pi, math.pi, phase), 0.0)
+    shapes = _ShapeTable(tuple(names), size, phase)
+    top = np.max(mags, axis=1, initial=0.0)
+    dominant = ((mags >= 0.3 * top[:, None]) & (mags > 0)).tolist()
+    figures = _figures(lam, wn, pair, neutral)
+    return [Mode(mode_names[i], root, *fig, ModeShape(shapes, i),
+                 [mode_names[i]] if mine else list(compress(names, dominant[i])),
+                 contents[i], vectors[i])
+            for i, (root, fig, mine) in enumerate(zip(_eigenvalues(lam, pair), figures,
+                                                      owned.tolist(), strict=True))]
 
 
-def _mode(lam: complex, vec: np.ndarray, pair: bool, names: Sequence[str],
-          units: dict[str, str], v0: float, neutral: bool) -> Mode:
-    scales = _scales(names, units, lam, v0, neutral)
-    content = _content(vec, names, scales, include_positions=neutral)
-    dimensionless = vec * scales
-    mags = np.abs(dimensionless)
-    if not neutral:  # x, y only drift along; they are not what the mode is about
-        mags = np.array([0.0 if _group(s) == "position" else m for s, m in zip(names, mags,
-                                                                               strict=True)])
-    k = int(np.argmax(np.abs(dimensionless)))
-    if abs(dimensionless[k]) > 0:  # largest dimensionless component = 1
-        normalised = vec / vec[k] * (1.0 / scales[k])
-        relative = dimensionless / abs(dimensionless[k])  # no underflow in the norm
-        vector = relative / np.linalg.norm(relative)
-    else:  # a neutral root of states outside the motion variables (positions)
-        normalised = vector = np.zeros(len(names), dtype=complex)
-    shape = {s: (float(abs(c)), float(cmath.phase(c))) for s, c in zip(names, normalised,
-                                                                        strict=True)}
-    top = float(np.max(mags)) if mags.size else 0.0
-    dominant = [s for s, c in zip(names, mags, strict=True) if c >= 0.3 * top and c > 0]
-    wn = float(abs(lam))
-    moving = not neutral
-    return Mode(
-        name="neutral" if neutral else "",
-        eigenvalues=(complex(lam), complex(np.conj(lam))) if pair else (complex(lam),),
-        natural_frequency=wn, damping_ratio=float(-lam.real / wn) if moving else math.nan,
-        period=float(2 * math.pi / lam.imag) if pair and moving else None,
-        time_constant=float(1.0 / abs(lam.real)) if moving and not pair else None,
-        time_to_half=float(math.log(2) / -lam.real) if lam.real < 0 and moving else None,
-        time_to_double=float(math.log(2) / lam.real) if lam.real > 0 and moving else None,
-        stable=bool(lam.real < 0) if moving else None, shape=shape, dominant_states=dominant,
-        content=content, vector=vector)
+def _eigenvalues(lam: np.ndarray, pair: np.ndarray) -> list[tuple[complex, ...]]:
+    """Per root, the root or the complex pair (upper first)."""
+    return [(root, root.conjugate()) if paired else (root,)
+            for root, paired in zip(lam.tolist(), pair.tolist(), strict=True)]
 
 
-def _share(mode: Mode, *groups: str) -> float:
-    return sum(mode.content.get(g, 0.0) for g in groups)
+_Figures = tuple[float, float, float | None, float | None, float | None, float | None,
+                 bool | None]
 
 
-def _family(mode: Mode) -> str:
-    lon, lat = _share(mode, *LONGITUDINAL_GROUPS), _share(mode, *LATERAL_GROUPS)
-    if lon + lat < 0.5:  # not an aircraft's states: name the kind of motion only
-        return "other"
-    if min(lon, lat) > 0.25 * max(lon, lat):
-        return "coupled"
-    return "longitudinal" if lon >= lat else "lateral"
+def _figures(lam: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray
+             ) -> list[_Figures]:
+    """Per root (magnitudes ``wn``): omega_n, zeta, period, time constant, time to half
+    and to double, stable (see :class:`Mode`; None where a figure does not apply, zeta NaN
+    for a neutral root)."""
+    re, im = lam.real, lam.imag
+    moving = ~neutral
+    with np.errstate(divide="ignore", invalid="ignore"):
+        columns = [
+            (wn, None), (np.where(moving, -re / wn, math.nan), None),
+            (2 * math.pi / im, pair & moving), (1.0 / np.abs(re), moving & ~pair),
+            (LN2 / -re, (re < 0) & moving), (LN2 / re, (re > 0) & moving), (re < 0, moving)]
+        lists = [v.tolist() if m is None else
+                 [x if keep else None for x, keep in zip(v.tolist(), m.tolist(), strict=True)]
+                 for v, m in columns]
+    return cast(list[_Figures], list(zip(*lists, strict=True)))
 
 
-def _name_modes(modes: Sequence[Mode]) -> None:
-    """Name the non-neutral modes by family, then by the family's structure."""
-    families: dict[str, list[Mode]] = {"longitudinal": [], "lateral": []}
-    for m in modes:
-        if m.name == "neutral":
+class _ShapeTable:
+    """The shapes of many modes: variable names, magnitudes and phases (one row per mode)."""
+
+    __slots__ = ("index", "magnitude", "names", "phase")
+
+    def __init__(self, names: tuple[str, ...], magnitude: np.ndarray, phase: np.ndarray):
+        self.names, self.magnitude, self.phase = names, magnitude, phase
+        self.index = {n: j for j, n in enumerate(names)}
+
+
+class ModeShape(Mapping[str, tuple[float, float]]):
+    """A mode's shape, variable -> (magnitude, phase [rad]) (see :class:`Mode`): a
+    read-only mapping over one row of the shapes of all modes classified together."""
+
+    __slots__ = ("_row", "_table")
+
+    def __init__(self, table: _ShapeTable, row: int) -> None:
+        self._table, self._row = table, row
+
+    def __getitem__(self, name: str) -> tuple[float, float]:
+        j = self._table.index[name]
+        return (float(self._table.magnitude[self._row, j]),
+                float(self._table.phase[self._row, j]))
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._table.names)
+
+    def __len__(self) -> int:
+        return len(self._table.names)
+
+    def __repr__(self) -> str:
+        return repr(dict(self.items()))
+
+
+NAMES = ("neutral", "oscillation", "aperiodic", "coupled", "short_period", "phugoid",
+         "height", "short_period_split", "speed", "dutch_roll_split", "roll", "spiral",
+         "heading", "roll_spiral", "dutch_roll")
+"""The names :func:`classify_modes` gives (besides the own states' names)."""
+_CODE = {name: code for code, name in enumerate(NAMES)}
+
+
+def _names(point: np.ndarray, wn: np.ndarray, pair: np.ndarray, neutral: np.ndarray,
+           shares: np.ndarray) -> list[str]:
+    """The names of the roots (magnitudes ``wn``) of the points ``point`` from their
+    ``shares`` of :data:`NAMING_GROUPS` (rows): by family and content, all roots at once,
+    then by the family's structure at each point (see the module docstring)."""
+    speed, aoa, pitch, height, sideslip, roll, yaw = shares.T
+    lon, lat = speed + aoa + pitch + height, sideslip + roll + yaw
+    other = lon + lat < 0.5  # not an aircraft's states: name the kind of motion only
+    coupled = np.minimum(lon, lat) > 0.25 * np.maximum(lon, lat)
+    led = sideslip >= 0.1 * np.maximum(roll, yaw)  # a real root led by sideslip
+    turn = (aoa < 0.05) & (lat >= 0.1)  # attitude without angle of attack: a turn's slow modes
+    lon_real = np.where(height >= 0.2, _CODE["height"], np.where(turn, _CODE["coupled"], np.where(
+        aoa + pitch >= speed, _CODE["short_period_split"], _CODE["speed"])))
+    longitudinal = np.where(pair, np.where(aoa >= speed, _CODE["short_period"],
+                                           _CODE["phugoid"]), lon_real)
+    lateral = np.where(pair, _CODE["roll_spiral"], np.where(led, _CODE["dutch_roll_split"],
+                                                            np.where(roll >= yaw, _CODE["roll"],
+                                                                     _CODE["spiral"])))
+    aircraft = np.where(coupled, _CODE["coupled"], np.where(lon >= lat, longitudinal, lateral))
+    out = np.where(neutral, _CODE["neutral"], np.where(other, np.where(
+        pair, _CODE["oscillation"], _CODE["aperiodic"]), aircraft)).tolist()
+    kind = np.where(neutral | other | coupled, -1, np.where(
+        lon >= lat, np.where(pair, 0, -1), np.where(pair, 2, np.where(led, -1, 1))))
+    _structure(out, point, kind, wn, sideslip, roll, lat)
+    return [NAMES[code] for code in out]
+
+
+def _structure(out: list[int], point: np.ndarray, kind: np.ndarray, wn: np.ndarray,
+               sideslip: np.ndarray, roll: np.ndarray, lat: np.ndarray) -> None:
+    """Rename by structure at each point: of its longitudinal oscillations (``kind`` 0)
+    the fastest is the short period and the slowest the phugoid when there are two or
+    more; of its lateral real roots not led by sideslip (1) the fastest is the roll, the
+    next the spiral, slower ones heading; of its lateral oscillations (2) the one with the
+    largest sideslip share is the Dutch roll beside another oscillation or two real roots,
+    or when its sideslip share is at least 0.01 of its roll share."""
+    members = np.flatnonzero(kind >= 0)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for i, p, k in zip(members.tolist(), point[members].tolist(), kind[members].tolist(),
+                       strict=True):
+        groups.setdefault((p, k), []).append(i)
+    speed = (-wn).tolist()
+    for (p, k), roots in groups.items():
+        if k == 2:
+            ratio = (-sideslip[roots] / lat[roots]).tolist()
+            first = roots[min(range(len(roots)), key=ratio.__getitem__)]
+            if (len(roots) >= 2 or len(groups.get((p, 1), ())) >= 2
+                    or sideslip[first] >= 0.01 * roll[first]):
+                out[first] = _CODE["dutch_roll"]
             continue
-        family = _family(m)
-        if family == "other":
-            m.name = "oscillation" if m.oscillatory else "aperiodic"
-        elif family == "coupled":
-            m.name = "coupled"
-        else:
-            families[family].append(m)
-    _name_longitudinal(families["longitudinal"])
-    _name_lateral(families["lateral"])
-
-
-def _by_speed(modes: Sequence[Mode]) -> list[Mode]:
-    return sorted(modes, key=lambda m: -m.natural_frequency)
-
-
-def _name_longitudinal(modes: Sequence[Mode]) -> None:
-    pairs = _by_speed([m for m in modes if m.oscillatory])
-    for m in pairs:
-        m.name = "short_period" if _share(m, "aoa") >= _share(m, "speed") else "phugoid"
-    if len(pairs) >= 2:  # the textbook pair of oscillations: the faster is the short period
-        pairs[0].name, pairs[-1].name = "short_period", "phugoid"
-    for m in modes:
-        if m.oscillatory:
+        if len(roots) < 2:
             continue
-        if _share(m, "height") >= 0.2:
-            m.name = "height"
-        elif _share(m, "aoa") < 0.05 and _share(m, *LATERAL_GROUPS) >= 0.1:
-            m.name = "coupled"  # attitude without angle of attack: a turn's slow modes
-        elif _share(m, "aoa", "pitch") >= _share(m, "speed"):
-            m.name = "short_period_split"
+        ordered = sorted(roots, key=speed.__getitem__)  # stable: ties in root order
+        if k == 0:  # the textbook pair of oscillations: the faster is the short period
+            out[ordered[0]], out[ordered[-1]] = _CODE["short_period"], _CODE["phugoid"]
         else:
-            m.name = "speed"
-
-
-def _sideslip_led(mode: Mode) -> bool:
-    return _share(mode, "sideslip") >= 0.1 * max(_share(mode, "roll"), _share(mode, "yaw"))
-
-
-def _name_lateral(modes: Sequence[Mode]) -> None:
-    reals = [m for m in modes if not m.oscillatory]
-    for m in reals:
-        if _sideslip_led(m):
-            m.name = "dutch_roll_split"
-    roll_spiral = _by_speed([m for m in reals if not _sideslip_led(m)])
-    if len(roll_spiral) == 1:
-        m = roll_spiral[0]
-        m.name = "roll" if _share(m, "roll") >= _share(m, "yaw") else "spiral"
-    elif roll_spiral:
-        roll_spiral[0].name, roll_spiral[1].name = "roll", "spiral"
-        for m in roll_spiral[2:]:
-            m.name = "heading"
-    pairs = sorted((m for m in modes if m.oscillatory),
-                   key=lambda m: -_share(m, "sideslip") / _share(m, *LATERAL_GROUPS))
-    for m in pairs:
-        m.name = "roll_spiral"
-    if not pairs:
-        return
-    structural = len(pairs) >= 2 or len(roll_spiral) >= 2
-    if structural or _share(pairs[0], "sideslip") >= 0.01 * _share(pairs[0], "roll"):
-        pairs[0].name = "dutch_roll"
+            for rank, i in enumerate(ordered):
+                out[i] = _CODE[("roll", "spiral")[rank] if rank < 2 else "heading"]
 
 
 def modes_of(lm: Any) -> list[Mode]:
@@ -621,33 +850,66 @@ def track_modes(sequence: Sequence[Sequence[Mode]], states: Sequence[str]
 
     if not sequence:
         return []
-    tracks: list[list[Mode | None]] = [[m] for m in sequence[0]]
-    for i in range(1, len(sequence)):
-        prev = [t[-1] for t in tracks]
-        cur = list(sequence[i])
-        cost = np.ones((len(prev), len(cur)))
-        for a, pm in enumerate(prev):
-            for b, cm in enumerate(cur):
-                if pm is not None:
-                    cost[a, b] = 1.0 - _similarity(pm, cm)
+    lists = [list(modes) for modes in sequence]
+    everything = _Features.of([m for modes in lists for m in modes])
+    bounds = np.cumsum([0, *map(len, lists)]).tolist()
+    features = [everything.part(start, end) for start, end in zip(bounds, bounds[1:],
+                                                                  strict=False)]
+    tracks: list[list[Mode | None]] = [[m] for m in lists[0]]
+    last = list(range(len(tracks)))  # per track, its mode's index at the previous point or -1
+    for i in range(1, len(lists)):
+        cur = lists[i]
+        cost = 1.0 - features[i - 1].similarities(last, features[i])
         rows, cols = linear_sum_assignment(cost)
-        assigned = set()
-        for a in range(len(tracks)):
-            tracks[a].append(None)
-        for a, b in zip(rows, cols, strict=True):
+        for track in tracks:
+            track.append(None)
+        last = [-1] * len(tracks)
+        for a, b in zip(rows.tolist(), cols.tolist(), strict=True):
             tracks[a][-1] = cur[b]
-            assigned.add(b)
-        for b, cm in enumerate(cur):
-            if b not in assigned:
-                tracks.append([None] * i + [cm])
+            last[a] = b
+        for b in sorted(set(range(len(cur))) - set(cols.tolist())):
+            tracks.append([None] * i + [cur[b]])
+            last.append(b)
     return tracks
 
 
-def _similarity(a: Mode, b: Mode) -> float:
-    """|cosine| of two modes' dimensionless eigenvectors (0 for a real vs a complex mode)."""
-    if a.vector is None or b.vector is None or a.oscillatory != b.oscillatory:
-        return 0.0
-    if (a.name == "neutral") != (b.name == "neutral"):
-        return 0.0
-    return float(abs(np.vdot(a.vector, b.vector)))
+@dataclass(frozen=True)
+class _Features:
+    """What tracking compares of modes (one point's, or all points' in a row): their
+    dimensionless vectors (rows; zero where a mode has none) and kinds."""
 
+    vectors: np.ndarray
+    has_vector: np.ndarray
+    oscillatory: np.ndarray
+    neutral: np.ndarray
+
+    @classmethod
+    def of(cls, modes: Sequence[Mode]) -> _Features:
+        size = next((np.size(m.vector) for m in modes if m.vector is not None), 0)
+        vectors = np.array([np.zeros(size, dtype=complex) if m.vector is None else m.vector
+                            for m in modes], dtype=complex).reshape(len(modes), size)
+        flags = np.array([(m.vector is not None, m.oscillatory, m.name == "neutral")
+                          for m in modes], dtype=bool).reshape(len(modes), 3)
+        return cls(vectors, flags[:, 0], flags[:, 1], flags[:, 2])
+
+    def part(self, start: int, end: int) -> _Features:
+        """The features of the modes ``start:end``."""
+        return _Features(self.vectors[start:end], self.has_vector[start:end],
+                         self.oscillatory[start:end], self.neutral[start:end])
+
+    def similarities(self, index: Sequence[int], cur: _Features) -> np.ndarray:
+        """|cosine| of this point's modes ``index`` (-1: none) with the modes of ``cur``;
+        0 for a missing mode or vector, a real against a complex mode, or a neutral
+        against a moving one."""
+        out = np.zeros((len(index), len(cur.has_vector)))
+        rows = np.array(index, dtype=int)
+        valid = rows >= 0
+        if not valid.any() or not out.shape[1]:
+            return out
+        k = rows[valid]
+        cosine = np.abs(np.conj(self.vectors[k]) @ cur.vectors.T)
+        alike = ((self.oscillatory[k][:, None] == cur.oscillatory[None, :])
+                 & (self.neutral[k][:, None] == cur.neutral[None, :])
+                 & self.has_vector[k][:, None] & cur.has_vector[None, :])
+        out[valid] = np.where(alike, cosine, 0.0)
+        return out

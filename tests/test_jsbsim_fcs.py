@@ -18,28 +18,25 @@ import pytest
 from symfd.aircraft import load_aircraft
 from symfd.errors import AircraftError, UnsupportedConstructError
 from symfd.jsbsim import import_jsbsim
-from symfd.jsbsim.aero import FT, SLUG, JSBSimAero
+from symfd.jsbsim.aero import FT, JSBSimAero
 from symfd.jsbsim.fcs import FlightControl, chain_constants, flight_control_channels
 from symfd.jsbsim.xmlsafe import parse_xml
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import _G_FT, _jsbsim_level_trim, _sandbox, _symfd_input  # noqa: E402
+from jsbsim_support import (  # noqa: E402
+    _G_FT,
+    _jsbsim_level_trim,
+    _sandbox,
+    _symfd_input,
+    assert_aero_loads_equal_jsbsim,
+    assert_newton_step_from_jsbsim,
+    jsbsim_trim_model,
+    level_residual,
+    small_aircraft_xml,
+)
 
-_TINY = """<?xml version="1.0"?>
-<fdm_config name="fcstest" version="2.0" release="ALPHA">
- <metrics>
-  <wingarea unit="FT2">100</wingarea><wingspan unit="FT">20</wingspan><chord unit="FT">5</chord>
-  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
-  <location name="EYEPOINT" unit="IN"><x>50</x><y>0</y><z>20</z></location>
-  <location name="VRP" unit="IN"><x>0</x><y>0</y><z>0</z></location>
- </metrics>
- <mass_balance>
-  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
-  <emptywt unit="LBS">3000</emptywt>
-  <location name="CG" unit="IN"><x>104</x><y>0</y><z>0</z></location>
- </mass_balance>
- <ground_reactions><contact type="STRUCTURE" name="TAIL">
+_TINY = small_aircraft_xml("fcstest", """ <ground_reactions><contact type="STRUCTURE" name="TAIL">
   <location unit="IN"><x>200</x><y>0</y><z>-10</z></location>
   <static_friction>0.8</static_friction><dynamic_friction>0.5</dynamic_friction>
   <spring_coeff unit="LBS/FT">20000</spring_coeff>
@@ -152,7 +149,9 @@ _TINY = """<?xml version="1.0"?>
    </product></function></axis>
  </aerodynamics>
 </fdm_config>
-"""
+""", cg_in=(104, 0, 0), version=' version="2.0" release="ALPHA"', metrics="""
+  <location name="EYEPOINT" unit="IN"><x>50</x><y>0</y><z>20</z></location>
+  <location name="VRP" unit="IN"><x>0</x><y>0</y><z>0</z></location>""")
 
 _EXTRA = """<?xml version="1.0"?>
 <system name="extra">
@@ -256,13 +255,7 @@ def test_forces_with_the_chain_equal_jsbsim(tiny):
     state, commands = _TINY_CASES[1]
     _settled(fdm, state, {f"fcs/{k}-cmd-norm": v for k, v in commands.items()})
     inp, _ = _symfd_input(fdm, imported.aircraft)
-    f_rp, f_cg, m_rp = imported.aircraft.aero.body_loads(inp)
-    g = fdm.get_property_value
-    ref = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    np.testing.assert_allclose(np.add(f_rp, f_cg), ref, rtol=1e-9, atol=1e-9 * abs(ref).max())
-    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
-    ref_m = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(moment, ref_m, rtol=1e-9, atol=1e-9 * abs(ref_m).max())
+    assert_aero_loads_equal_jsbsim(fdm, imported.aircraft, inp)
 
 
 def test_controls_roles_and_recorded_loops(tiny):
@@ -471,9 +464,6 @@ def test_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach, attitude):
     JSBSim's residual (within its 1e-3 ft/s^2, 1e-4 rad/s^2 tolerance) leaves, 5 %; the
     elevator position both give follows from the command through the chain. The trim
     compared is of the Euler or the quaternion model."""
-    import casadi as ca
-
-    from symfd.atmosphere import ConstantAtmosphere
     from symfd.eom import build_model
     from symfd.trim import trim
 
@@ -481,43 +471,21 @@ def test_trim_commands_agree_with_jsbsim_trim(jet, h_ft, mach, attitude):
     aircraft = imported.aircraft
     _jsbsim_level_trim(fdm, tmp, h_ft, mach)
     g = fdm.get_property_value
-    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
-                             speed_of_sound=g("atmosphere/a-fps") * FT)
-    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
-    speed = g("velocities/vt-fps") * FT
+    model, speed = jsbsim_trim_model(fdm, aircraft)
     result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed)
-    states, inputs = list(model.states.names), list(model.inputs.names)
-
-    def derivatives(z):
-        x = ca.SX(ca.DM(result.x))
-        x[states.index("u")] = speed * ca.cos(z[0])
-        x[states.index("w")] = speed * ca.sin(z[0])
-        x[states.index("theta")] = z[0]
-        u = ca.SX(ca.DM(result.u))
-        u[inputs.index("elevator_cmd_norm")] = z[1]
-        u[inputs.index("throttle")] = z[2]
-        xdot = model.f(x, u, result.p)
-        return ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
-
-    z = ca.SX.sym("z", 3)
-    residual = ca.Function("trim_residual", [z], [derivatives(z)], ["z"], ["r"])
-    jacobian = ca.Function("trim_jacobian", [z], [ca.jacobian(derivatives(z), z)], ["z"], ["J"])
+    inputs = list(model.inputs.names)
+    residual, jacobian = level_residual(model, result, speed, "elevator_cmd_norm")
     # JSBSim trims q_dot with the pitch-trim command (elevator command 0), symfd with the
     # elevator command; both chains add the two (fcs/pitch-trim-sum)
     assert g("fcs/elevator-cmd-norm") == 0.0
     z_j = [g("aero/alpha-rad"), g("fcs/pitch-trim-cmd-norm"), g("fcs/throttle-cmd-norm[0]")]
     trimmed = result if attitude == "euler" else trim(
-        build_model(aircraft, attitude=attitude, atmosphere=air,
+        build_model(aircraft, attitude=attitude, atmosphere=model.form.atmosphere,
                     parameters={"g": g(_G_FT) * FT}),
         altitude=g("position/h-sl-ft") * FT, airspeed=speed)
     z_s = [trimmed.outputs["alpha"], trimmed.u[inputs.index("elevator_cmd_norm")],
            trimmed.u[inputs.index("throttle")]]
-    r_j = residual(z_j).full().ravel()
-    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
-                g("accelerations/qdot-rad_sec2")]
-    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
-    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
-    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s)
     inp, _ = _symfd_input(fdm, aircraft)
     assert float(aircraft.aero.property_value(inp, "fcs/elevator-pos-rad")) == pytest.approx(
         g("fcs/elevator-pos-rad"), rel=1e-12)

@@ -23,7 +23,18 @@ from symfd.jsbsim.xmlsafe import parse_xml
 
 jsbsim = pytest.importorskip("jsbsim")
 
-from jsbsim_support import _G_FT, _IN, _jsbsim_level_trim, _sandbox, _symfd_input  # noqa: E402
+from jsbsim_support import (  # noqa: E402
+    _G_FT,
+    _IN,
+    _jsbsim_level_trim,
+    _sandbox,
+    _symfd_input,
+    assert_aero_loads_equal_jsbsim,
+    assert_newton_step_from_jsbsim,
+    jsbsim_trim_model,
+    level_residual,
+    small_aircraft_xml,
+)
 
 
 @pytest.fixture(scope="module", params=["c172x", "737", "f16"])
@@ -71,17 +82,7 @@ def test_forces_and_moments_equal_jsbsim(pair, state):
     speed = 180.0 if "c172" in str(imported.source) else 600.0
     _jsbsim_state(fdm, STATES[state], speed)
     inp, fixed = _symfd_input(fdm, aircraft)
-    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
-    force = np.add(f_rp, f_cg)
-    r = np.asarray(inp.cg) / FT
-    moment = np.asarray(m_rp) - np.cross(r, f_rp)
-    g = fdm.get_property_value
-    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(force, ref_force, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_force)))
-    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_moment)))
+    assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed)
 
 
 def test_steady_model_uses_zero_alphadot_and_matches_evaluate(pair):
@@ -166,7 +167,8 @@ def _reference_trim(aircraft):
     """Trim at the reference condition (1000 m, the speed of C_L = 0.5): level with
     thrust (else, where the engines cannot hold level flight, e.g. the B17's unboosted
     pistons, whose level trim JSBSim's do_trim refuses too, the steady descent at full
-    throttle), else a glide."""
+    throttle), else a glide; the bank is free for an aircraft without both a roll and a
+    yaw effector (one lateral control cannot hold both moments at zero bank)."""
     from symfd.eom import build_model
     from symfd.errors import TrimError
     from symfd.trim import trim
@@ -175,14 +177,16 @@ def _reference_trim(aircraft):
     speed = math.sqrt(2 * aircraft.mass * 9.80665 / (1.11166 * aircraft.geometry.S * 0.5))
     assert ref["altitude"] == 1000.0 and ref["airspeed"] == pytest.approx(speed, rel=1e-5)
     model = build_model(aircraft)
+    bank = [] if {"roll", "yaw"} <= {c.role for c in aircraft.controls} else ["phi"]
     if aircraft.propulsion is not None:
         try:
-            return trim(model, altitude=1000.0, airspeed=speed)
+            return trim(model, altitude=1000.0, airspeed=speed, free=bank)
         except TrimError:
             full = {c.name: c.max for c in aircraft.controls if c.role == "thrust"}
             return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
-                        free=["gamma"], fix=full)
-    return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb", free=["gamma"])
+                        free=["gamma", *bank], fix=full)
+    return trim(model, altitude=1000.0, airspeed=speed, maneuver="climb",
+                free=["gamma", *bank])
 
 
 def test_coverage_of_shipped_aircraft(capsys):
@@ -209,7 +213,8 @@ def test_coverage_of_shipped_aircraft(capsys):
             assert result.max_residual < 1e-8
             rows["trimmed"].append(name)
         except SymfdError as exc:
-            rows["loaded"].append(f"{name} ({str(exc).split(';')[0][:60]})")
+            why = "no controls" if not aircraft.controls else str(exc).split(";")[0][:60]
+            rows["loaded"].append(f"{name} ({why})")
     with capsys.disabled():
         print("\nJSBSim coverage: " + ", ".join(f"{k} {len(v)}" for k, v in rows.items()))
         for key, names in rows.items():
@@ -235,10 +240,11 @@ def test_cli_import_prints_assumptions_and_refuses_unsupported(capsys):
     assert main(["import-jsbsim", "jsbsim:c172x"]) == 0
     out = capsys.readouterr().out
     assert "alphadot" in out and "stall_hyst_norm" in out and "elevator_cmd_norm" in out
-    assert main(["import-jsbsim", "jsbsim:Camel"]) == 2
+    assert main(["import-jsbsim", "jsbsim:weather-balloon"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
-    assert re.search(r"Camel\.xml:\d+: unsupported JSBSim construct <pointmass>", err)
+    assert re.search(r"weather-balloon\.xml:\d+: unsupported JSBSim construct "
+                     r"<buoyant_forces>", err)
 
 
 @pytest.fixture(scope="module", params=["737", "A320"])
@@ -296,9 +302,6 @@ def test_level_trim_agrees_with_jsbsim_trim(turbine_pair, tmp_path, h_ft, mach, 
     1e-3 ft/s^2, 1e-4 rad/s^2 tolerance) leaves, J the exact Jacobian of (udot, wdot,
     qdot) over (alpha, elevator, throttle) of the Euler model; the trim itself is of the
     Euler or the quaternion model."""
-    import casadi as ca
-
-    from symfd.atmosphere import ConstantAtmosphere
     from symfd.eom import build_model
     from symfd.trim import trim
 
@@ -306,44 +309,18 @@ def test_level_trim_agrees_with_jsbsim_trim(turbine_pair, tmp_path, h_ft, mach, 
     aircraft = imported.aircraft
     _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
     g = fdm.get_property_value
-    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
-                             speed_of_sound=g("atmosphere/a-fps") * FT)
-    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
-    speed = g("velocities/vt-fps") * FT
+    model, speed = jsbsim_trim_model(fdm, aircraft)
     result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed)
-    states = list(model.states.names)
     inputs = list(model.inputs.names)
-
-    def derivatives(alpha, elevator, throttle):
-        x = ca.SX(ca.DM(result.x))
-        x[states.index("u")] = speed * ca.cos(alpha)
-        x[states.index("w")] = speed * ca.sin(alpha)
-        x[states.index("theta")] = alpha
-        u = ca.SX(ca.DM(result.u))
-        u[inputs.index("elevator_pos_rad")] = elevator
-        u[inputs.index("throttle")] = throttle
-        xdot = model.f(x, u, result.p)
-        return ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
-
-    z = ca.SX.sym("z", 3)
-    residual = ca.Function("trim_residual", [z], [derivatives(z[0], z[1], z[2])], ["z"], ["r"])
-    jacobian = ca.Function("trim_jacobian", [z], [ca.jacobian(residual(z), z)], ["z"], ["J"])
+    residual, jacobian = level_residual(model, result, speed, "elevator_pos_rad")
     z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm[0]")]
     trimmed = result if attitude == "euler" else trim(
-        build_model(aircraft, attitude=attitude, atmosphere=air,
+        build_model(aircraft, attitude=attitude, atmosphere=model.form.atmosphere,
                     parameters={"g": g(_G_FT) * FT}),
         altitude=g("position/h-sl-ft") * FT, airspeed=speed)
     z_s = [trimmed.outputs["alpha"], trimmed.u[inputs.index("elevator_pos_rad")],
            trimmed.u[inputs.index("throttle")]]
-    r_j = residual(z_j).full().ravel()
-    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
-                g("accelerations/qdot-rad_sec2")]
-    # to 1e-6 (300 times below JSBSim's trim tolerance): JSBSim's trim leaves alphadot
-    # ~1e-7 rad/s in its Cm_alphadot term and theta is rebuilt here as alpha (level)
-    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
-    assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
-    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
-    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s)
 
 
 @pytest.mark.parametrize("name", ["c172x", "737"])
@@ -376,19 +353,7 @@ def test_toml_out_needs_a_toml_name(tmp_path, capsys):
     assert "expected a FILE.toml" in capsys.readouterr().err
 
 
-_TINY = """<?xml version="1.0"?>
-<fdm_config name="tiny">
- <metrics>
-  <wingarea unit="FT2">100</wingarea><wingspan unit="FT">20</wingspan><chord unit="FT">5</chord>
-  <wing_incidence unit="DEG">2</wing_incidence>
-  <location name="AERORP" unit="IN"><x>100</x><y>0</y><z>0</z></location>
- </metrics>
- <mass_balance>
-  <ixx unit="SLUG*FT2">1000</ixx><iyy unit="SLUG*FT2">1500</iyy><izz unit="SLUG*FT2">2200</izz>
-  <emptywt unit="LBS">3000</emptywt>
-  <location name="CG" unit="IN"><x>112</x><y>0</y><z>-6</z></location>
- </mass_balance>
- <flight_control name="fcs"><channel name="pitch">
+_TINY = small_aircraft_xml("tiny", """ <flight_control name="fcs"><channel name="pitch">
   <actuator name="fcs/elevator-pos-rad"><input>fcs/elevator-cmd-norm</input>
    <clipto><min>-0.3</min><max>0.2</max></clipto></actuator>
  </channel></flight_control>
@@ -413,7 +378,8 @@ _TINY = """<?xml version="1.0"?>
    </ifthen></product></function></axis>
  </aerodynamics>
 </fdm_config>
-"""
+""", cg_in=(112, 0, -6), version="", metrics="""
+  <wing_incidence unit="DEG">2</wing_incidence>""")
 
 
 def test_small_aircraft_against_closed_forms(tmp_path):

@@ -4,7 +4,6 @@ that open no sockets and write no files: see test_jsbsim_import)."""
 
 from __future__ import annotations
 
-import inspect
 import math
 import re
 from pathlib import Path
@@ -12,8 +11,17 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 import pytest
+from jsbsim_support import (
+    _G_FT,
+    _jsbsim_level_trim,
+    _sandbox,
+    _symfd_input,
+    assert_aero_loads_equal_jsbsim,
+    assert_newton_step_from_jsbsim,
+    jsbsim_trim_model,
+    level_residual,
+)
 from scipy.optimize import brentq
-from test_jsbsim_import import _G_FT, _jsbsim_level_trim, _sandbox, _symfd_input
 
 from symfd.aircraft.aero import AeroInput
 from symfd.atmosphere import ConstantAtmosphere
@@ -26,7 +34,7 @@ from symfd.trim import trim
 jsbsim = pytest.importorskip("jsbsim")
 
 _AIR = ("atmosphere/P-psf", "atmosphere/T-R", "propulsion/pt-lbs_sqft")
-_SURFACES = {"fcs": False} if "fcs" in inspect.signature(import_jsbsim).parameters else {}
+_SURFACES = {"fcs": False}
 """Import the surface positions as the controls, also where the importer takes the
 flight-control chain by default."""
 
@@ -285,37 +293,17 @@ def test_f16_level_trim_with_afterburner_agrees_with_jsbsim(f16_pair, tmp_path, 
     aircraft = imported.aircraft
     _jsbsim_level_trim(fdm, tmp_path, h_ft, mach)
     g = fdm.get_property_value
-    air = ConstantAtmosphere(density=g("atmosphere/rho-slugs_ft3") * SLUG / FT**3,
-                             speed_of_sound=g("atmosphere/a-fps") * FT)
-    model = build_model(aircraft, atmosphere=air, parameters={"g": g(_G_FT) * FT})
-    speed = g("velocities/vt-fps") * FT
+    model, speed = jsbsim_trim_model(fdm, aircraft)
     inp, _ = _symfd_input(fdm, aircraft)
     free = ("elevator_pos_rad", "throttle", "aileron_pos_rad", "rudder_pos_rad")
     held = {n: v for n, v in inp.controls.items() if n not in free}  # lef, flaperon, ...
     result = trim(model, altitude=g("position/h-sl-ft") * FT, airspeed=speed, fix=held)
-    states, inputs = list(model.states.names), list(model.inputs.names)
-    z = ca.SX.sym("z", 3)
-    x = ca.SX(ca.DM(result.x))
-    for name, value in (("u", speed * ca.cos(z[0])), ("v", 0.0), ("w", speed * ca.sin(z[0])),
-                        ("theta", z[0]), ("phi", 0.0)):
-        x[states.index(name)] = value
-    u = ca.SX(ca.DM(result.u))
-    u[inputs.index("elevator_pos_rad")] = z[1]
-    u[inputs.index("throttle")] = z[2]
-    xdot = model.f(x, u, result.p)
-    r = ca.vertcat(*(xdot[states.index(k)] for k in ("u", "w", "q")))
-    residual = ca.Function("f16_residual", [z], [r], ["z"], ["r"])
-    jacobian = ca.Function("f16_jacobian", [z], [ca.jacobian(r, z)], ["z"], ["J"])
+    inputs = list(model.inputs.names)
+    residual, jacobian = level_residual(model, result, speed, "elevator_pos_rad")
     z_j = [g("aero/alpha-rad"), g("fcs/elevator-pos-rad"), g("fcs/throttle-pos-norm")]
     z_s = [result.outputs["alpha"], result.u[inputs.index("elevator_pos_rad")],
            result.u[inputs.index("throttle")]]
-    r_j = residual(z_j).full().ravel()
-    reported = [g("accelerations/udot-ft_sec2") * FT, g("accelerations/wdot-ft_sec2") * FT,
-                g("accelerations/qdot-rad_sec2")]
-    np.testing.assert_allclose(r_j, reported, rtol=0, atol=1e-6)
-    assert abs(r_j[0]) < 1e-3 * FT and abs(r_j[1]) < 1e-3 * FT and abs(r_j[2]) < 1e-4
-    step = -np.linalg.solve(jacobian(z_j).full(), r_j)
-    np.testing.assert_allclose(np.subtract(z_s, z_j), step, rtol=0.05, atol=1e-8)
+    assert_newton_step_from_jsbsim(fdm, residual, jacobian, z_j, z_s)
     assert (z_s[2] > 1.0) == (mach > 1.0)  # afterburning exactly in the supersonic case
 
 
@@ -427,15 +415,7 @@ def test_aerodynamics_reading_the_propeller_equal_jsbsim(c172p_pair, h_ft, speed
     engine = aircraft.propulsion.engines[0]
     inp = type(inp)(**{**inp.__dict__, "states": {engine.state.name: g(
         "propulsion/engine[0]/propeller-rpm") * 2 * math.pi / 60 / engine.rated_speed}})
-    f_rp, f_cg, m_rp = aircraft.aero.body_loads(inp, fixed)
-    force = np.add(f_rp, f_cg)
-    moment = np.asarray(m_rp) - np.cross(np.asarray(inp.cg) / FT, f_rp)
-    ref_force = np.array([g(f"forces/fb{a}-aero-lbs") for a in "xyz"])
-    ref_moment = np.array([g(f"moments/{a}-aero-lbsft") for a in "lmn"])
-    np.testing.assert_allclose(force, ref_force, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_force)))
-    np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
-                               atol=1e-9 * np.max(np.abs(ref_moment)))
+    assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed)
 
 
 @pytest.mark.parametrize("name", ["pa28", "f16"])
@@ -613,3 +593,20 @@ def test_constant_speed_trim_is_a_governor_steady_state(name, maneuver):
     else:
         assert (blade == governor.min_pitch and rpm < governor.max_rpm) or (
             blade == governor.max_pitch and rpm > governor.max_rpm)
+
+
+@pytest.mark.parametrize("speed", [0.0, -0.3])
+def test_a_propeller_at_rest_is_refused_not_nan(speed):
+    """The advance ratio J = V/(nD) and the piston speed are undefined at n = 0: the model's
+    numeric call names the state and the expected domain instead of returning NaN."""
+    from symfd.errors import ModelError
+
+    model = build_model(import_jsbsim("jsbsim:c172x").aircraft)
+    values = {"u": 50.0, "z": -1000.0, "propeller_speed_0": speed}
+    x = model.state_vector(values)
+    with pytest.raises(ModelError, match=r"propeller_speed_0 = .*: expected a turning "
+                                         r"propeller \(> 0"):
+        model.dynamics(x, model.input_vector(), model.default_parameters)
+    x_ok = model.state_vector({**values, "propeller_speed_0": 0.8})
+    assert np.all(np.isfinite(model.dynamics(x_ok, model.input_vector(),
+                                             model.default_parameters)))

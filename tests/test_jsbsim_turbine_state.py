@@ -15,7 +15,6 @@ from symfd.aircraft import load_aircraft
 from symfd.aircraft.aero import AeroInput
 from symfd.cli import main
 from symfd.jsbsim import UnsupportedConstructError, import_jsbsim
-from symfd.jsbsim.aero import air_properties
 from symfd.jsbsim.tomlfile import aircraft_toml
 
 jsbsim = pytest.importorskip("jsbsim")
@@ -96,7 +95,7 @@ def test_air_pressure_temperature_and_body_velocity_equal_jsbsim(jet):
     fdm, aircraft = jet
     _steady_engines(fdm, len(aircraft.propulsion.engines), 0.5, 12000.0, 0.5)
     inp, _ = _symfd_input(fdm, aircraft)
-    props = air_properties(inp, aircraft.aero.b_ft, aircraft.aero.cbar_ft)
+    props = aircraft.aero.properties(inp)
     names = ["atmosphere/P-psf", "velocities/u-fps", "velocities/v-fps",
              "velocities/w-fps"]
     assert abs(fdm.get_property_value("velocities/v-fps")) > 10.0
@@ -156,7 +155,7 @@ _JET = """<?xml version="1.0"?>
   <location name="CG" unit="IN"><x>100</x><y>0</y><z>0</z></location>
  </mass_balance>
  <propulsion>
-  <property value="{idle}">fcs/idle-mode</property>
+  <property{idle}>fcs/idle-mode</property>
   <engine file="jet"><thruster file="direct">
    <location unit="IN"><x>150</x><y>0</y><z>0</z></location></thruster></engine>
  </propulsion>
@@ -179,10 +178,11 @@ _REVERSER_FCS = """<flight_control name="fcs"><channel name="reverser">
  </channel></flight_control>"""
 
 
-def _jet(tmp_path, idle: str = "1", fcs: str = ""):
+def _jet(tmp_path, idle: str | None = "1", fcs: str = ""):
+    """The small jet, its ``fcs/idle-mode`` declared with the value ``idle`` (or none)."""
     (tmp_path / "jet.xml").write_text(_ENGINE)
     xml = tmp_path / "aircraft.xml"
-    xml.write_text(_JET.format(idle=idle, fcs=fcs))
+    xml.write_text(_JET.format(idle="" if idle is None else f' value="{idle}"', fcs=fcs))
     return xml
 
 
@@ -192,7 +192,7 @@ def test_declared_propulsion_property_feeds_the_engine_table(tmp_path):
     closed forms of FGTurbine at steady state: thrust = idle + (F_mil - idle) 0.8 T^2 with
     idle = F_mil IdleThrust, N = idle + T (max - idle)."""
     throttle = 0.5
-    for idle, table in (("1", 0.2), ("0", 0.1)):
+    for idle, table in (("1", 0.2), ("0", 0.1), (None, 0.1)):
         xml = _jet(tmp_path, idle)
         aircraft = import_jsbsim(xml).aircraft
         inp = aircraft.complete_input(AeroInput(
@@ -212,14 +212,10 @@ def test_declared_propulsion_property_feeds_the_engine_table(tmp_path):
         drag = -float(np.ravel(aircraft.evaluate(inp).force)[0]) / math.cos(0.05)
         lift_x = 5000.0 * 100 * 0.3048**2 * 5 * 0.05 * math.sin(0.05) / math.cos(0.05)
         assert drag + lift_x == pytest.approx(5000.0 * 100 * 0.3048**2 * 0.02, rel=1e-9)
-    (tmp_path / "aircraft.xml").write_text(_JET.format(idle="1", fcs="").replace(
-        '<property value="1">', "<property>"))
-    aircraft = import_jsbsim(tmp_path / "aircraft.xml").aircraft
-    assert aircraft.propulsion.constants == {"fcs/idle-mode": 0.0}
-    imported = import_jsbsim(_jet(tmp_path, "1"))
-    (tmp_path / "jet.toml").write_text(aircraft_toml(imported.aircraft, imported.assumptions,
-                                                     imported.source))
-    assert load_aircraft(tmp_path / "jet.toml").propulsion.constants == {"fcs/idle-mode": 1.0}
+        (tmp_path / "jet.toml").write_text(aircraft_toml(aircraft, (), xml))
+        written = load_aircraft(tmp_path / "jet.toml")
+        assert float(written.propulsion.thrusts_lbf(inp)[0]) == pytest.approx(thrust,
+                                                                              rel=1e-12)
 
 
 def test_chain_written_reverser_is_refused(tmp_path):
@@ -230,7 +226,6 @@ def test_chain_written_reverser_is_refused(tmp_path):
         import_jsbsim(xml)
     assert "propulsion/engine[0]/reverser-angle-rad" in err.value.construct
     assert re.search(r"aircraft\.xml:\d+$", err.value.where)
-    assert import_jsbsim(xml, fcs=False).aircraft.propulsion is not None
 
 
 @pytest.mark.parametrize("name", ["fokker100", "F4N"])

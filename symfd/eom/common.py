@@ -11,6 +11,7 @@ import numpy as np
 from symfd.aircraft import inertia_problem
 from symfd.atmosphere import Atmosphere
 from symfd.attitude import check_euler_rate_singularity
+from symfd.compiled import BufferedFunction
 from symfd.eom.rigid_body import inertia_matrix
 from symfd.errors import AirDataError, ModelError
 from symfd.model import Variable, VariableSet
@@ -93,8 +94,10 @@ def control_inputs(aircraft: Any) -> tuple[Variable, ...]:
     return tuple(out)
 
 
-def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
-    """A numeric check: positive mass and a physical inertia tensor."""
+def mass_check(parameters: VariableSet, triangle: bool = True
+               ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: positive mass and a physical inertia tensor (``triangle``: see
+    :func:`symfd.aircraft.inertia_problem`)."""
     idx = {n: parameters.index(n) for n in ("mass", "Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz")}
     accepted: set[bytes] = set()  # mass properties already found physical
 
@@ -107,7 +110,7 @@ def mass_check(parameters: VariableSet) -> Callable[[np.ndarray, np.ndarray, np.
             raise ModelError(f"parameter mass = {mass:g} kg: expected a positive mass")
         tensor = np.asarray(inertia_matrix(*(p[idx[n]] for n in
                                              ("Ixx", "Iyy", "Izz", "Ixz", "Ixy", "Iyz"))))
-        problem = inertia_problem(tensor)
+        problem = inertia_problem(tensor, triangle)
         if problem:
             raise ModelError(f"parameters Ixx..Iyz: {problem}")
         if len(accepted) < 64:
@@ -120,15 +123,31 @@ def air_check(fun: ca.Function, atmosphere: Atmosphere
               ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
     """A numeric check: airspeed > 0 and altitude inside the atmosphere's range.
 
-    ``fun(x, u, p) -> (airspeed, h)``.
+    ``fun(x, u, p) -> (airspeed, h)``, called through buffers (no DM conversion: the check
+    runs before every numeric model call).
     """
+    buffered = BufferedFunction(fun)
 
     def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
-        speed, altitude = (float(v) for v in fun(x, u, p))
+        speed, altitude = (float(v[0]) for v in buffered(x, u, p))
         if not speed > 0:
             raise AirDataError(f"airspeed is {speed:g} m/s: alpha and beta are undefined at "
                                "zero airspeed (expected an air-relative speed > 0)")
         atmosphere.check_altitude(altitude)
+
+    return check
+
+
+def own_state_check(states: VariableSet, aircraft: Any
+                    ) -> Callable[[np.ndarray, np.ndarray, np.ndarray], None]:
+    """A numeric check: the aircraft's own states (engines, actuators) inside their domain
+    (:meth:`symfd.aircraft.Aircraft.check_states`)."""
+    names = [v.name for v in aircraft.extra_states]
+    index = [states.index(n) for n in names]
+
+    def check(x: np.ndarray, u: np.ndarray, p: np.ndarray) -> None:
+        flat = np.ravel(x)
+        aircraft.check_states({n: float(flat[i]) for n, i in zip(names, index, strict=True)})
 
     return check
 

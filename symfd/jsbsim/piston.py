@@ -70,7 +70,7 @@ from symfd import backend as bk
 from symfd.aircraft.aero import AeroInput
 from symfd.atmosphere import GAMMA, R_AIR
 from symfd.backend import Scalar
-from symfd.errors import AircraftError, UnsupportedConstructError
+from symfd.errors import AircraftError, ModelError, UnsupportedConstructError
 from symfd.jsbsim.aero import FT, KT, LBF, PSF, SLUG
 from symfd.jsbsim.electric import ELECTRIC_ENGINES, BrushlessMotor, ElectricEngine, electric_engine
 from symfd.jsbsim.functions import _grid_1d, _grid_2d, evaluate, interp1, properties_read
@@ -675,6 +675,16 @@ class PistonPropulsion:
         """Per engine its propeller speed, and blade angle if constant-speed."""
         return tuple(v for e in self.engines for v in (e.state, e.pitch_state)
                      if v is not None)
+
+    def check_states(self, values: Mapping[str, float]) -> None:
+        """Refuse a propeller at rest: ``J = V / (n D)`` and the engine's mean piston
+        speed are undefined at ``n = 0`` (:class:`symfd.aircraft.StateDomain`)."""
+        for e in self.engines:
+            speed = values[e.state.name]
+            if not speed > 0:
+                raise ModelError(f"{e.state.name} = {speed:g}: expected a turning propeller "
+                                 "(> 0; the advance ratio and the engine's piston speed are "
+                                 "undefined at rest)")
 
     @property
     def governed(self) -> bool:

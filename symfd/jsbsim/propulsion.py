@@ -171,9 +171,6 @@ class TurbinePropulsion:
         self.inputs: EngineInputs | None = None
         """The engine inputs the flight-control chain writes
         (:mod:`symfd.jsbsim.engine_inputs`), or None: the :data:`THROTTLE` control."""
-        self.constants: dict[str, float] = {}
-        """Properties declared in ``<propulsion>`` that nothing writes, at their declared
-        value (JSBSim's default 0), which the engine tables may read."""
 
     @property
     def throttle_max(self) -> float:
@@ -184,8 +181,7 @@ class TurbinePropulsion:
 
     def air(self, inp: AeroInput) -> dict[str, Scalar]:
         """The properties the engine tables read (JSBSim units)."""
-        props: dict[str, Scalar] = {**self.constants,
-                                    **air_properties(inp, self.b_ft, self.cbar_ft)}
+        props = air_properties(inp, self.b_ft, self.cbar_ft)
         props["atmosphere/density-altitude"] = inp.altitude / FT
         return props
 
@@ -198,7 +194,7 @@ class TurbinePropulsion:
     def thrusts_lbf(self, inp: AeroInput, overrides: dict[str, Scalar] | None = None
                     ) -> list[Scalar]:
         """Each engine's thrust [lbf]; ``overrides`` replaces property values."""
-        props = {**self.air(inp), **(overrides or {})}
+        props = self._props(inp, overrides)
         return [e.thrust_lbf(props, t) for e, t in zip(
             self.engines, self._throttles(inp, props), strict=True)]
 
@@ -206,7 +202,7 @@ class TurbinePropulsion:
                    ) -> dict[str, Scalar]:
         """The engine properties the aerodynamics and the chain may read
         (:data:`ENGINE_PROPERTIES`, JSBSim names and units; module docstring)."""
-        props = {**self.air(inp), **(overrides or {})}
+        props = self._props(inp, overrides)
         out: dict[str, Scalar] = {}
         for i, (e, t) in enumerate(zip(self.engines, self._throttles(inp, props), strict=True)):
             n1, n2 = e.spools(t)
@@ -215,6 +211,14 @@ class TurbinePropulsion:
             for base in engine_property_names(i):
                 out.update({f"{base}/{k}": v for k, v in values.items()})
         return out
+
+    def _props(self, inp: AeroInput, overrides: dict[str, Scalar] | None) -> dict[str, Scalar]:
+        """The properties the engine functions read: the air data, ``overrides``, and the
+        chain's and declared properties they name (:meth:`EngineInputs.engine_properties`)."""
+        props = {**self.air(inp), **(overrides or {})}
+        if self.inputs is not None:
+            props.update(self.inputs.engine_properties(inp, props))
+        return props
 
     def thrust(self, inp: AeroInput, overrides: dict[str, Scalar] | None = None
                ) -> tuple[Any, Any]:

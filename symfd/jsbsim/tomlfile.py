@@ -109,7 +109,8 @@ def _mass(a: Aircraft) -> dict[str, Any]:
     i = a.inertia
     return {"mass": _q(a.mass, "kg"), "Ixx": _q(i[0, 0], "kg*m^2"), "Iyy": _q(i[1, 1], "kg*m^2"),
             "Izz": _q(i[2, 2], "kg*m^2"), "Ixz": _q(-i[0, 2], "kg*m^2"),
-            "Ixy": _q(-i[0, 1], "kg*m^2"), "Iyz": _q(-i[1, 2], "kg*m^2")}
+            "Ixy": _q(-i[0, 1], "kg*m^2"), "Iyz": _q(-i[1, 2], "kg*m^2"),
+            **({} if a.triangle_inequality else {"triangle_inequality": False})}
 
 
 def _aero(model: JSBSimAero, assumptions: Sequence[str]) -> dict[str, Any]:
@@ -162,8 +163,7 @@ def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) 
                                      "reference_airspeed": _q(ref["airspeed"], "m/s")}))
     if isinstance(aircraft.propulsion, TurbinePropulsion):
         parts.append(_table("propulsion", {"kind": "jsbsim_turbines",
-                                           "throttle": aircraft.propulsion.throttle,
-                                           "constants": aircraft.propulsion.constants}))
+                                           "throttle": aircraft.propulsion.throttle}))
         for e in aircraft.propulsion.engines:
             parts.append(_table("propulsion.engines", {
                 "name": e.name, "mil_thrust_lbf": e.mil_thrust, "bleed": e.bleed,
@@ -279,7 +279,7 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
     """The ``[propulsion] kind = "jsbsim_turbines"`` table of an aircraft file."""
     from symfd.jsbsim.aero import FT
 
-    _keys(t, "propulsion", fail, ("kind", "throttle", "engines"), ("constants",))
+    _keys(t, "propulsion", fail, ("kind", "throttle", "engines"))
     engines = []
     for i, e in enumerate(t["engines"]):
         field = f"propulsion.engines[{i}]"
@@ -296,13 +296,7 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
                                              fail, source), spools["n1"], spools["n2"]))
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
-    propulsion = TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
-    constants = t.get("constants", {})
-    if not isinstance(constants, Mapping) or not all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in constants.values()):
-        fail("propulsion.constants", f"expected a table of numbers, got {constants!r:.80}")
-    propulsion.constants = {str(k): float(v) for k, v in constants.items()}
-    return propulsion
+    return TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
 
 
 def _spool_range(value: Any, field: str, fail: Fail) -> tuple[float, float]:
