@@ -64,6 +64,12 @@ from symfd.aircraft import Aircraft, Control, Geometry, Setting, inertia_problem
 from symfd.aircraft.aero import AeroInput
 from symfd.errors import AircraftError
 from symfd.jsbsim.aero import FT, SLUG, AxisFunctions, JSBSimAero
+from symfd.jsbsim.electric import (
+    ELECTRIC_ASSUMPTION,
+    ELECTRIC_ENGINES,
+    BrushlessMotor,
+    ElectricEngine,
+)
 from symfd.jsbsim.engine_inputs import (
     CHAIN_GOVERNOR_ASSUMPTION,
     connect,
@@ -96,6 +102,8 @@ from symfd.jsbsim.propulsion import (
     Augmentation,
     Turbine,
     TurbinePropulsion,
+    reads_engine_properties,
+    reverser_writers,
     thruster_direction,
 )
 from symfd.jsbsim.xmlsafe import Node, parse_xml, resolve_include
@@ -610,13 +618,16 @@ def _turbine(engine: Node, folders: list[Path], rp: np.ndarray) -> Turbine | str
               is not None else 0.0 for k in ("pitch", "yaw")}
     mil = spec.find("milthrust")
     bleed = spec.find("bleed")
+    spools = {k: spec.find(k).number() if spec.find(k) is not None else d for k, d in (
+        ("idlen1", 30.0), ("maxn1", 100.0), ("idlen2", 60.0), ("maxn2", 100.0))}
     return Turbine(name=name, mil_thrust=mil.number() if mil is not None else 0.0,
                    bleed=bleed.number() if bleed is not None else 0.0,
                    idle=tables["IdleThrust"], military=tables["MilThrust"],
                    position=tuple(_to_body(_location(thruster.find("location"), thruster.where)
                                            - rp)),
                    direction=thruster_direction(angles["pitch"], angles["yaw"]),
-                   augmentation=augmentation)
+                   augmentation=augmentation, n1=(spools["idlen1"], spools["maxn1"]),
+                   n2=(spools["idlen2"], spools["maxn2"]))
 
 
 def _augmentation(spec: Node) -> Augmentation | str | None:
@@ -643,7 +654,8 @@ def _pistons(root: Node, engines: list[Node], folders: list[Path], rp: np.ndarra
         spec = parse_xml(resolve_include(engine.attrib.get("file", ""), folders, ".xml",
                                          engine.where))
         thruster = engine.find("thruster")
-        if spec.tag not in ("piston_engine", "turboprop_engine") or thruster is None:
+        if spec.tag not in ("piston_engine", "turboprop_engine", *ELECTRIC_ENGINES) or (
+                thruster is None):
             return None
         prop = parse_xml(resolve_include(thruster.attrib.get("file", ""), folders, ".xml",
                                          thruster.where))
@@ -672,6 +684,8 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
                                                     mixture=mixture))
         if any(isinstance(e.engine, TurbopropEngine) for e in pistons.engines):
             assumptions.append(TURBOPROP_ASSUMPTION)
+        if any(isinstance(e.engine, ElectricEngine | BrushlessMotor) for e in pistons.engines):
+            assumptions.append(ELECTRIC_ASSUMPTION)
         if pistons.governed:
             assumptions.append(GOVERNOR_ASSUMPTION)
         return pistons
@@ -688,6 +702,16 @@ def _propulsion(root: Node, folders: list[Path], rp: np.ndarray, geometry: Geome
     methods = sorted({t.augmentation.method for t in turbines if t.augmentation is not None})
     assumptions.extend(_AFTERBURNER[m] for m in methods)
     return TurbinePropulsion(tuple(turbines), geometry.b / FT, geometry.cbar / FT)
+
+
+def _refuse_reversers(chain: FlightControl) -> None:
+    """Refuse a thrust-reverser angle written by the flight-control chain (symfd's
+    turbines hold it at 0, :mod:`symfd.jsbsim.propulsion`)."""
+    written = reverser_writers(chain.writers)
+    if written:
+        writer = chain.components[chain.writers[written[0]][0]]
+        raise UnsupportedConstructError(f"property {written[0]!r} written by the flight "
+                                        "control (thrust reverser)", writer.where)
 
 
 _AFTERBURNER = {
@@ -802,8 +826,7 @@ def _record_wiring(wiring: tuple[dict[str, str], ...], propulsion: Any,
 def _engine_reads(propulsion: Any, inp: AeroInput, record: Trace) -> None:
     """Evaluate the chain-written engine inputs at ``inp``, recording what they read."""
     if propulsion is not None and propulsion.inputs is not None:
-        air = (propulsion.air(inp) if isinstance(propulsion, PistonPropulsion)
-               else propulsion.properties(inp))
+        air = propulsion.air(inp)
         propulsion.inputs(inp, air, record)
         propulsion.inputs.engine_properties(inp, air, record)
 
@@ -910,6 +933,8 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
                                   if "hyst" in prop else ""))
     forces, moments, force_axes, moment_axes = _axes(aero)
     propulsion = _propulsion(root, folders, rp, geometry, assumptions)
+    if isinstance(propulsion, TurbinePropulsion) and chain is not None:
+        _refuse_reversers(chain)
     if propulsion is None:
         read = sorted({p for p, _ in referenced} & set(PROPULSION_LOADS))
         constants.update(dict.fromkeys(read, 0.0))
@@ -917,12 +942,14 @@ def import_jsbsim(name_or_path: str | os.PathLike[str], fcs: bool = True) -> JSB
     if chain is not None and propulsion is not None:
         _record_wiring(engine_wiring(chain, len(propulsion.engines)), propulsion, assumptions)
 
+    reads_engines = reads_engine_properties((*forces, *moments), definitions.values(), chain)
+
     def build(control_props: Mapping[str, tuple[str, float, bool]]) -> JSBSimAero:
         model = JSBSimAero(tuple(forces), tuple(moments), force_axes, moment_axes, definitions,
                            constants, control_props, setting_props, geometry.b / FT,
                            geometry.cbar / FT, geometry.S / FT**2, tuple(_to_body(cg - rp)),
-                           tuple(assumptions), chain, engines=propulsion
-                           if isinstance(propulsion, PistonPropulsion) else None)
+                           tuple(assumptions), chain, engines=propulsion if isinstance(
+                               propulsion, PistonPropulsion) or reads_engines else None)
         connect(model, propulsion)
         return model
 

@@ -29,7 +29,12 @@ from symfd.jsbsim.aero import AxisFunctions, JSBSimAero
 from symfd.jsbsim.engine_inputs import connect
 from symfd.jsbsim.fcs import FlightControl
 from symfd.jsbsim.piston import PistonPropulsion, build_piston_propulsion
-from symfd.jsbsim.propulsion import Augmentation, Turbine, TurbinePropulsion
+from symfd.jsbsim.propulsion import (
+    Augmentation,
+    Turbine,
+    TurbinePropulsion,
+    reads_engine_properties,
+)
 from symfd.jsbsim.xmlsafe import Node
 
 __all__ = ["aircraft_toml", "read_jsbsim_aero", "read_jsbsim_pistons", "read_jsbsim_turbines",
@@ -162,6 +167,7 @@ def aircraft_toml(aircraft: Aircraft, assumptions: Sequence[str], source: Path) 
         for e in aircraft.propulsion.engines:
             parts.append(_table("propulsion.engines", {
                 "name": e.name, "mil_thrust_lbf": e.mil_thrust, "bleed": e.bleed,
+                "n1": list(e.n1), "n2": list(e.n2),
                 "position": [_q(x, "m") for x in e.position],
                 "direction": [float(d) for d in e.direction],
                 "idle": tree_data(e.idle), "military": tree_data(e.military),
@@ -206,8 +212,7 @@ def _lengths(values: Any, field: str, fail: Fail) -> tuple[float, float, float]:
 def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Sequence[str],
                      source: str, propulsion: Any = None) -> JSBSimAero:
     """The ``[aero] kind = "jsbsim"`` table of an aircraft file (see :func:`aircraft_toml`);
-    the functions read the engine properties of ``propulsion`` if it is a
-    :class:`~symfd.jsbsim.piston.PistonPropulsion`."""
+    the functions read the engine properties of ``propulsion`` (pistons or turbines)."""
     from symfd.jsbsim.aero import FT
 
     keys = ("kind", "force_axes", "moment_axes", "cg", "constants", "control_properties",
@@ -240,16 +245,19 @@ def read_jsbsim_aero(t: Mapping[str, Any], fail: Fail, geometry: Any, names: Seq
     if bad:
         fail("aero.setting_properties", f"expected declared settings among {list(names)}, "
                                         f"got {bad}")
+    definitions = {k: data_tree(v, f"aero.definitions.{k}", fail, source)
+                   for k, v in t["definitions"].items()}
+    chain = None if "fcs" not in t else FlightControl(
+        data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"]))
+    turbines = isinstance(propulsion, TurbinePropulsion) and reads_engine_properties(
+        (*forces, *moments), definitions.values(), chain)
     model = JSBSimAero(
-        tuple(forces), tuple(moments), t["force_axes"], t["moment_axes"],
-        {k: data_tree(v, f"aero.definitions.{k}", fail, source)
-         for k, v in t["definitions"].items()},
+        tuple(forces), tuple(moments), t["force_axes"], t["moment_axes"], definitions,
         {k: float(v) for k, v in t["constants"].items()}, controls,
         {k: str(v) for k, v in t["setting_properties"].items()}, geometry.b / FT,
         geometry.cbar / FT, geometry.S / FT**2, _lengths(t["cg"], "aero.cg", fail),
-        tuple(str(a) for a in t.get("assumptions", ())), None if "fcs" not in t else FlightControl(
-            data_tree(c, f"aero.fcs[{k}]", fail, source) for k, c in enumerate(t["fcs"])),
-        engines=propulsion if isinstance(propulsion, PistonPropulsion) else None)
+        tuple(str(a) for a in t.get("assumptions", ())), chain,
+        engines=propulsion if isinstance(propulsion, PistonPropulsion) or turbines else None)
     if isinstance(propulsion, PistonPropulsion | TurbinePropulsion):
         connect(model, propulsion)
     return model
@@ -276,17 +284,27 @@ def read_jsbsim_turbines(t: Mapping[str, Any], fail: Fail, geometry: Any, source
     for i, e in enumerate(t["engines"]):
         field = f"propulsion.engines[{i}]"
         _keys(e, field, fail, ("name", "mil_thrust_lbf", "bleed", "position", "direction",
-                               "idle", "military"), ("augmentation",))
+                               "idle", "military"), ("augmentation", "n1", "n2"))
         direction = tuple(float(d) for d in e["direction"])
+        spools = {k: _spool_range(e.get(k, default), f"{field}.{k}", fail)
+                  for k, default in (("n1", [30.0, 100.0]), ("n2", [60.0, 100.0]))}
         engines.append(Turbine(str(e["name"]), float(e["mil_thrust_lbf"]), float(e["bleed"]),
                                data_tree(e["idle"], f"{field}.idle", fail, source),
                                data_tree(e["military"], f"{field}.military", fail, source),
                                _lengths(e["position"], f"{field}.position", fail), direction,
                                _augmentation(e.get("augmentation"), f"{field}.augmentation",
-                                             fail, source)))
+                                             fail, source), spools["n1"], spools["n2"]))
     if t["throttle"] != "throttle":
         fail("propulsion.throttle", f"expected 'throttle', got {t['throttle']!r}")
     return TurbinePropulsion(tuple(engines), geometry.b / FT, geometry.cbar / FT)
+
+
+def _spool_range(value: Any, field: str, fail: Fail) -> tuple[float, float]:
+    """An engine's ``[idle, max]`` spool speeds [%]."""
+    if not (isinstance(value, list) and len(value) == 2 and all(
+            isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
+        fail(field, f"expected [idle, max] percentages, got {value!r:.80}")
+    return float(value[0]), float(value[1])
 
 
 def read_jsbsim_pistons(t: Mapping[str, Any], fail: Fail, source: str) -> PistonPropulsion:
