@@ -23,7 +23,6 @@ alpha, q = 0, V fixed; residuals u_dot, w_dot, q_dot).
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import tempfile
@@ -33,7 +32,7 @@ from typing import Any
 import numpy as np
 from common import Result, measure, measure_each
 
-TITLE = "cold/warm trim solves, envelope sweep, SciPy least_squares baseline, JSBSim"
+TITLE = "cold/warm trim solves, envelope sweep, SciPy least_squares baseline"
 
 ALTITUDE = 3050.0
 AIRSPEED = 102.0
@@ -277,7 +276,6 @@ def run(quick: bool) -> list[Result]:
     rows.append(_compile_row(problem, spec, quick))
     rows.extend(_sweep_rows(model, quick))
     rows.append(_trimmable_sweep_row(model, quick))
-    rows.extend(_jsbsim_rows(quick))
     return rows
 
 
@@ -306,6 +304,7 @@ def _envelope_rows(model: Any, quick: bool) -> list[Result]:
     Every point is trimmed once untimed first (problem build, solver creation,
     compilation of the hot-path functions: reported by :func:`_compile_row`).
     """
+    from symfd.compiled import wait_for_compilations
     from symfd.trim import trim
 
     n = 2 if quick else 5
@@ -319,6 +318,7 @@ def _envelope_rows(model: Any, quick: bool) -> list[Result]:
         for _ in range(1 if quick else 25):  # past the compile threshold
             for h, v in points:
                 call(h, v)
+        wait_for_compilations()  # the compiler runs in the background
         times, results = [], []
         for _ in range(1 if quick else 5):
             for h, v in points:
@@ -463,49 +463,3 @@ def _failure_region(failed: list[dict]) -> str:
              for h, m in sorted(by_alt.items())]
     return "; ".join(parts)
 
-
-def _jsbsim_rows(quick: bool) -> list[Result]:
-    name = "trim: JSBSim do_simple_trim (c172x, DIFFERENT aircraft)"
-    try:
-        import jsbsim
-    except ImportError:
-        print("   JSBSim: skipped (python package 'jsbsim' is not installed; the benchmark "
-              "does not install it)")
-        return [Result.skip(name, "jsbsim is not installed (not installed by the benchmark)")]
-    try:
-        fdm = jsbsim.FGFDMExec(None)  # the package's own aircraft/engine/systems data
-        fdm.set_debug_level(0)
-        fdm.set_output_path(tempfile.mkdtemp(prefix="symfd-bench-jsbsim-"))
-        fdm.load_model("c172x")
-        fdm.disable_output()  # the aircraft file's <output> would write a CSV file
-        failures = [0]
-
-        def one_trim() -> None:
-            fdm["ic/h-sl-ft"] = 5000.0
-            fdm["ic/vt-kts"] = 100.0
-            fdm["ic/gamma-deg"] = 0.0
-            fdm.run_ic()
-            with contextlib.suppress(Exception):  # start the engine(s), as JSBSim's tests do
-                fdm["propulsion/set-running"] = -1
-            try:
-                fdm["simulation/do_simple_trim"] = 1  # full (longitudinal+lateral) trim
-            except Exception:  # JSBSim raises TrimFailureError on failure
-                failures[0] += 1
-
-        t0 = time.perf_counter()
-        one_trim()
-        first = time.perf_counter() - t0
-        times = measure(one_trim, repeats=3 if quick else 7, number=1 if quick else 3,
-                        warmup=0)
-        extra: dict[str, Any] = {"failed_trims": failures[0], "first_s": first,
-                                 "jsbsim": getattr(jsbsim, "__version__", "?")}
-        for key in ("aero/alpha-deg", "fcs/elevator-pos-rad", "fcs/throttle-cmd-norm",
-                    "accelerations/udot-ft_sec2", "accelerations/wdot-ft_sec2",
-                    "accelerations/qdot-rad_sec2"):
-            with contextlib.suppress(Exception):  # a property may not exist in this version
-                extra[key] = float(fdm[key])
-        return [Result(name, times, unit="solve", number=1 if quick else 3,
-                       note="5000 ft, 100 kt TAS, run_ic + do_simple_trim=1 (includes the IC "
-                            "run); not comparable aircraft or trim definition", extra=extra)]
-    except Exception as exc:  # report instead of failing the whole module
-        return [Result.skip(name, f"JSBSim failed: {type(exc).__name__}: {exc}")]
