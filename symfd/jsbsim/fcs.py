@@ -90,9 +90,10 @@ THROTTLE_POSITION = "fcs/throttle-pos-norm"
 SETTING_COMMANDS = {"gear/gear-cmd-norm": "gear_cmd_norm"}
 """Commands that are configuration settings (default 0: gear up)."""
 
-_SURFACES = ("left-aileron", "right-aileron", "elevator", "rudder", "flap", "speedbrake",
-             "spoiler")
-"""Surfaces whose ``-rad``, ``-deg`` and ``mag-...-rad`` properties ``FGFCS`` keeps consistent."""
+FGFCS_SURFACES = ("left-aileron", "right-aileron", "elevator", "rudder", "flap", "speedbrake",
+                  "spoiler")
+"""Surfaces whose ``-rad``, ``-deg`` and ``mag-...-rad`` properties ``FGFCS`` keeps consistent
+(writing one sets the others): JSBSim's own property names, not an aircraft's."""
 
 _ORDER = ("system", "autopilot", "flight_control")
 _DYNAMIC = ("lag", "rate_limit", "hysteresis_width", "delay")
@@ -352,7 +353,7 @@ _SIBLINGS = {
 
 def _surface(name: str) -> tuple[str, str] | None:
     """``(surface, kind)`` of a property ``FGFCS`` ties (kind rad, deg, norm or mag)."""
-    for family in _SURFACES:
+    for family in FGFCS_SURFACES:
         for kind in ("rad", "deg", "norm"):
             if name == f"fcs/{family}-pos-{kind}":
                 return family, kind

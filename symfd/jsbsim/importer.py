@@ -79,6 +79,7 @@ from symfd.jsbsim.engine_inputs import (
 )
 from symfd.jsbsim.fcs import (
     COMMANDS,
+    FGFCS_SURFACES,
     FlightControl,
     Trace,
     chain_constants,
@@ -525,18 +526,13 @@ def _axes(aero: Node) -> tuple[list[AxisFunctions], list[AxisFunctions], str, st
     return forces, moments, force_frame or "wind", moment_frame
 
 
-_FGFCS_ANGLES = ("left-aileron", "right-aileron", "elevator", "rudder", "flap", "speedbrake",
-                 "spoiler")
-"""Surfaces whose ``fcs/<s>-pos-rad`` and ``fcs/<s>-pos-deg`` are one quantity in
-``FGFCS`` (writing either sets both)."""
-
 
 def _fcs_limits(root: Node, prop: str) -> tuple[float, float] | None:
     """Limits of the FCS output ``prop`` (in the control's unit), or None if not found;
     also through the other unit of an ``FGFCS`` surface (``-rad`` for ``-deg``)."""
     limits = _written_limits(root, prop)
     stem, _, unit = prop.rpartition("-pos-")
-    if limits is not None or stem[4:] not in _FGFCS_ANGLES or unit not in ("rad", "deg"):
+    if limits is not None or stem[4:] not in FGFCS_SURFACES or unit not in ("rad", "deg"):
         return limits
     alias = _written_limits(root, f"{stem}-pos-{'deg' if unit == 'rad' else 'rad'}")
     scale = math.pi / 180 if unit == "rad" else 180 / math.pi
