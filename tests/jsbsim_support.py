@@ -163,3 +163,15 @@ def assert_aero_loads_equal_jsbsim(fdm, aircraft, inp, fixed=None):
     np.testing.assert_allclose(moment, ref_moment, rtol=1e-9,
                                atol=1e-9 * np.max(np.abs(ref_moment)))
     return f_rp, f_cg, m_rp
+
+
+def run_engines_at(fdm, h_ft: float, mach: float, command: float, engines: int) -> None:
+    """JSBSim at ``h_ft``, Mach ``mach``, alpha 2 deg with every engine running at the
+    throttle command ``command`` (``run_ic``: its engines at steady state, ``FGTurbine::Trim``)."""
+    fdm["ic/h-sl-ft"] = h_ft
+    fdm["ic/mach"] = mach
+    fdm["ic/alpha-deg"] = 2.0
+    for i in range(engines):
+        fdm[f"fcs/throttle-cmd-norm[{i}]"] = command
+    fdm["propulsion/set-running"] = -1
+    fdm.run_ic()

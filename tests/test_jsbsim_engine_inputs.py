@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 import pytest
-from jsbsim_support import _jsbsim_level_trim, _sandbox, _symfd_input
+from jsbsim_support import _jsbsim_level_trim, _sandbox, _symfd_input, run_engines_at
 
 from symfd.jsbsim import import_jsbsim
 from symfd.jsbsim.aero import FT, LBF
@@ -78,13 +78,7 @@ def test_engines_read_the_doubled_throttle_command(request, pair, h_ft, mach):
     n = len(aircraft.propulsion.engines)
     g = fdm.get_property_value
     for command in (0.2, 0.49, 0.5, 0.65, 0.875, 1.0):
-        fdm["ic/h-sl-ft"] = h_ft
-        fdm["ic/mach"] = mach
-        fdm["ic/alpha-deg"] = 2.0
-        for i in range(n):
-            fdm[f"fcs/throttle-cmd-norm[{i}]"] = command
-        fdm["propulsion/set-running"] = -1
-        fdm.run_ic()
+        run_engines_at(fdm, h_ft, mach, command, n)
         assert all(g(f"fcs/throttle-pos-norm[{i}]") == pytest.approx(2 * command, rel=1e-15)
                    for i in range(n))
         inp, _ = _symfd_input(fdm, aircraft)
@@ -250,13 +244,7 @@ def test_turbine_tables_read_declared_properties(concorde_chain, h_ft, mach):
     n = len(aircraft.propulsion.engines)
     g = fdm.get_property_value
     for command in (0.0, 0.3, 0.8, 1.0):
-        fdm["ic/h-sl-ft"] = h_ft
-        fdm["ic/mach"] = mach
-        fdm["ic/alpha-deg"] = 2.0
-        for i in range(n):
-            fdm[f"fcs/throttle-cmd-norm[{i}]"] = command
-        fdm["propulsion/set-running"] = -1
-        fdm.run_ic()
+        run_engines_at(fdm, h_ft, mach, command, n)
         assert g("fcs/ground-idle") == 0.0
         inp, _ = _symfd_input(fdm, aircraft)
         inp = type(inp)(**{**inp.__dict__, "controls": {**inp.controls, "throttle": command}})

@@ -34,6 +34,7 @@ from jsbsim_support import (  # noqa: E402
     assert_newton_step_from_jsbsim,
     jsbsim_trim_model,
     level_residual,
+    run_engines_at,
     small_aircraft_xml,
 )
 
@@ -268,13 +269,7 @@ def test_turbine_thrust_equals_jsbsim_trim_thrust(turbine_pair, throttle, h, mac
     fdm, imported = turbine_pair
     aircraft = imported.aircraft
     n = len(aircraft.propulsion.engines)
-    fdm["ic/h-sl-ft"] = h
-    fdm["ic/mach"] = mach
-    fdm["ic/alpha-deg"] = 2.0
-    for i in range(n):
-        fdm[f"fcs/throttle-cmd-norm[{i}]"] = throttle
-    fdm["propulsion/set-running"] = -1
-    fdm.run_ic()
+    run_engines_at(fdm, h, mach, throttle, n)
     g = fdm.get_property_value
     assert all(g(f"fcs/throttle-pos-norm[{i}]") == throttle for i in range(n))
     inp, _ = _symfd_input(fdm, aircraft)
